@@ -1,18 +1,10 @@
 /* Firmware-in-the-loop lockstep runner (see qs_run.h). */
 #include "qzsim/qs_run.h"
 #include "qs_error.h"
+#include "qs_script.h"
 
 #include <math.h>
 #include <string.h>
-
-/* Ground-station and disturbance state that the script drives during a run. */
-typedef struct {
-    bool arm;
-    double throttle;
-    double force_until_s, torque_until_s;
-    double force_ned[3], torque_body[3];
-} ScriptState;
-
 
 static size_t ticks_in(const QsScenario *sc)
 {
@@ -46,74 +38,14 @@ static int check(const QsScenario *sc, const QsLog *log, char *err, size_t err_l
         return qs_fail(err, err_len, "log_rate_hz must be in (0, firmware rate %g], got %g",
                     sc->firmware_rate_hz, sc->log_rate_hz);
     }
-    if (sc->n_commands > 0 && sc->commands == NULL) {
-        return qs_fail(err, err_len, "%zu commands but no command array", sc->n_commands);
-    }
-    for (size_t i = 0; i < sc->n_commands; i++) {
-        const QsCommand *c = &sc->commands[i];
-        if (!isfinite(c->t_s) || c->t_s < 0.0 || (i > 0 && c->t_s < sc->commands[i - 1].t_s)) {
-            return qs_fail(err, err_len, "command %zu: times must be finite, >= 0 and ascending", i);
-        }
-        if ((int)c->kind < (int)QS_CMD_ARM || (int)c->kind > (int)QS_CMD_TEMPERATURE) {
-            return qs_fail(err, err_len, "command %zu: unknown kind %d", i, (int)c->kind);
-        }
-        if (c->kind == QS_CMD_MOTOR_EFFICIENCY && (c->index < 0 || c->index >= QS_MOTORS)) {
-            return qs_fail(err, err_len, "command %zu: motor index %d is not 0..3", i, c->index);
-        }
-        if (c->kind == QS_CMD_SENSOR_FAULT && (c->index < 0 || c->index > 5)) {
-            return qs_fail(err, err_len, "command %zu: sensor axis index %d is not 0..5", i, c->index);
-        }
+    if (qs_script_check(sc->commands, sc->n_commands, err, err_len) != 0) {
+        return -1;
     }
     if (log->capacity < qs_log_rows(sc)) {
         return qs_fail(err, err_len, "log has room for %zu rows, the run needs %zu", log->capacity,
                     qs_log_rows(sc));
     }
     return 0;
-}
-
-/* Plays every command due by time t. */
-static void apply_commands(QsScenario *sc, size_t *next, double t, ScriptState *st, QsImu *imu)
-{
-    /* Half a microsecond of slack: a command at 1.0 s belongs to the tick at 1.0 s. */
-    while (*next < sc->n_commands && sc->commands[*next].t_s <= t + 5e-7) {
-        const QsCommand *c = &sc->commands[(*next)++];
-        switch (c->kind) {
-        case QS_CMD_ARM:
-            st->arm = c->value[0] != 0.0;
-            break;
-        case QS_CMD_THROTTLE:
-            st->throttle = c->value[0];
-            break;
-        case QS_CMD_FORCE:
-            memcpy(st->force_ned, c->value, sizeof st->force_ned);
-            st->force_until_s = c->t_s + c->duration_s;
-            break;
-        case QS_CMD_TORQUE:
-            memcpy(st->torque_body, c->value, sizeof st->torque_body);
-            st->torque_until_s = c->t_s + c->duration_s;
-            break;
-        case QS_CMD_MOTOR_EFFICIENCY:
-            sc->plant.vehicle.motor_efficiency[c->index] = fmin(fmax(c->value[0], 0.0), 1.0);
-            break;
-        case QS_CMD_SENSOR_FAULT:
-            qs_imu_set_fault(imu, c->index / 3, c->index % 3, (QsFault)(int)c->value[0]);
-            break;
-        case QS_CMD_TEMPERATURE:
-            imu->params.temperature_c = c->value[0];
-            break;
-        }
-    }
-    for (int i = 0; i < 3; i++) {
-        sc->plant.force_ext_ned_n[i] = t < st->force_until_s - 5e-7 ? st->force_ned[i] : 0.0;
-        sc->plant.torque_ext_body_nm[i] = t < st->torque_until_s - 5e-7 ? st->torque_body[i] : 0.0;
-    }
-}
-
-/* llround for 0 <= x < 2^52, without the library call: x minus its truncation is exact there. */
-static uint64_t round_nonneg(double x)
-{
-    const uint64_t k = (uint64_t)x;
-    return x - (double)k >= 0.5 ? k + 1u : k;
 }
 
 static void record(QsLog *log, size_t row, double t, const QsPlant *p, const QsImuSample *imu,
@@ -174,12 +106,13 @@ int qs_run(QsScenario *sc, QsLog *log, char *err, size_t err_len)
 
     const double dt = 1.0 / sc->firmware_rate_hz;
     const size_t ticks = ticks_in(sc), every = log_every(sc);
-    ScriptState st = {false, 0.0, -1.0, -1.0, {0.0, 0.0, 0.0}, {0.0, 0.0, 0.0}};
-    size_t next_cmd = 0, row = 0, until_log = 0;
+    QsScript st;
+    qs_script_start(&st);
+    size_t row = 0, until_log = 0;
     const double t0 = sc->plant.s.time_s;
     for (size_t k = 0; k <= ticks; k++) {
         double t = (double)k * dt; /* from the tick count: no drift from summing dt */
-        apply_commands(sc, &next_cmd, t, &st, &imu);
+        qs_script_play(&st, sc->commands, sc->n_commands, t, &sc->plant, &imu);
 
         double sf[3];
         qs_plant_specific_force(&sc->plant, imu.params.imu_pos_body_m, sf);
@@ -187,7 +120,7 @@ int qs_run(QsScenario *sc, QsLog *log, char *err, size_t err_len)
         qs_imu_sample(&imu, sc->plant.s.omega_body_rad_s, sf, k == 0 ? 0.0 : dt, &sample);
 
         QzVehicleInputs in;
-        in.time_us = round_nonneg(t * 1e6); /* t <= 1e6 s: well inside its range */
+        in.time_us = qs_round_us(t); /* t <= 1e6 s: well inside its range */
         memcpy(in.gyro_counts, sample.gyro_counts, sizeof in.gyro_counts);
         memcpy(in.acc_counts, sample.acc_counts, sizeof in.acc_counts);
         in.arm = st.arm;

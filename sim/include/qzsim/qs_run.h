@@ -12,6 +12,7 @@
 #ifndef QS_RUN_H
 #define QS_RUN_H
 
+#include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
 
@@ -48,6 +49,16 @@ typedef struct {
     const QsCommand *commands;    /* sorted by t_s */
     size_t n_commands;
 } QsScenario;
+
+/* Where the script stands during a run: the ground station's commands (arm, throttle) and the
+ * disturbances being applied. */
+typedef struct {
+    size_t next;                  /* next command to play */
+    bool arm;
+    double throttle;
+    double force_until_s, torque_until_s;
+    double force_ned[3], torque_body[3];
+} QsScript;
 
 /* Caller-owned arrays, each with room for `capacity` rows; qs_run fills `count` of them.
  * Any pointer may be NULL to skip that field. Shapes are rows x columns, row-major. */
