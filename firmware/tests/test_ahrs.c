@@ -85,6 +85,48 @@ static void rotation_with_consistent_gravity_is_tracked(void)
     QZ_CHECK(fabsf(a.bias.x) < 1e-3f && fabsf(a.bias.z) < 1e-3f);
 }
 
+static void norms_stay_unit_over_a_long_fast_run(void)
+{
+    /* The update restores unit norms with first-order factors and tracks 1/|y| by Newton steps
+     * (no sqrt per sample): 100 s of a fast, ever-changing rotation at 500 Hz must keep every
+     * norm at 1 to float rounding and the inclination exact. */
+    QzAhrs a = make(500.0f);
+    QzQuat truth = qz_quat_identity();
+    float worst = 0.0f, dt = 1.0f / 500.0f;
+    for (int k = 0; k < 100 * 500; k++) {
+        float t = (float)k * dt;
+        QzVec3 w = qz_vec3(8.0f * sinf(1.3f * t), 6.0f * cosf(0.7f * t), 4.0f * sinf(2.1f * t + 0.5f));
+        if (k > 0) truth = qz_quat_integrate(truth, w, dt);
+        qz_ahrs_update(&a, w, gravity_in_body(truth, kG));
+        worst = fmaxf(worst, inclination_deg(qz_ahrs_quat_zup(&a), truth));
+    }
+    printf("  100 s at up to 500 deg/s: worst inclination error %.4f deg, |q| - 1 = %.1e\n", (double)worst,
+           (double)(qz_quat_norm(qz_ahrs_quat(&a)) - 1.0f));
+    QZ_CHECK(worst < 0.05f);
+    QZ_CHECK_NEAR(qz_quat_norm(a.q_gyr), 1.0, 2e-6);
+    QZ_CHECK_NEAR(qz_quat_norm(a.q_inc), 1.0, 2e-6);
+    QZ_CHECK_NEAR(qz_quat_norm(qz_ahrs_quat(&a)), 1.0, 2e-6);
+    QZ_CHECK_NEAR(a.inv_norm * qz_vec3_norm(a.acc_lp_i), 1.0, 1e-5);
+}
+
+static void the_fastest_filter_allowed_keeps_its_inverse_norm_exact(void)
+{
+    /* tau_acc at its floor of 2 sample periods: the filtered vector jumps by far more than the
+     * Newton step tracks, so the update must fall back to the exact 1/|y|. Steps of the vertical
+     * specific force (1 g, 3 g, 0.3 g) must neither tilt the estimate nor leave 1/|y| stale. */
+    QzAhrsSettings s = qz_ahrs_default_settings();
+    s.tau_acc_s = 0.02f;
+    QzAhrs a;
+    QZ_CHECK(qz_ahrs_init(&a, &s, 0.01f) == QZ_OK);
+    QzQuat tilt = qz_quat_from_rotvec(qz_vec3(0.3f, -0.2f, 0.0f));
+    const float levels[] = {1.0f, 3.0f, 0.3f, 1.0f};
+    for (int j = 0; j < 4; j++) {
+        for (int k = 0; k < 50; k++) qz_ahrs_update(&a, qz_vec3(0.0f, 0.0f, 0.0f), gravity_in_body(tilt, levels[j] * kG));
+        QZ_CHECK(inclination_deg(qz_ahrs_quat_zup(&a), tilt) < 0.01f);
+        QZ_CHECK_NEAR(a.inv_norm * qz_vec3_norm(a.acc_lp_i), 1.0, 1e-5);
+    }
+}
+
 static void level_acceleration_tilts_the_estimate_only_through_the_filter(void)
 {
     /* Level, no rotation, a 2 m/s^2 forward acceleration for 1 s (a quadrotor's dash). An
@@ -187,6 +229,8 @@ int main(void)
     QZ_RUN(gyro_bias_at_rest_is_found_within_30_s);
     QZ_RUN(first_sample_fixes_the_inclination_and_a_wrong_start_converges);
     QZ_RUN(rotation_with_consistent_gravity_is_tracked);
+    QZ_RUN(norms_stay_unit_over_a_long_fast_run);
+    QZ_RUN(the_fastest_filter_allowed_keeps_its_inverse_norm_exact);
     QZ_RUN(level_acceleration_tilts_the_estimate_only_through_the_filter);
     QZ_RUN(bad_samples_are_rejected_and_the_state_stays_finite);
     QZ_RUN(latency_compensation_predicts_along_the_rate);

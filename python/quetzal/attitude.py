@@ -307,8 +307,9 @@ def _ahrs_refusal(s: QuetzalSettings, rate_hz: float, dt_s: float) -> str:
     return f"qz_ahrs_init refused {s} at rate_hz = {rate_hz!r}"
 
 
-def _run_quetzal(gyr: np.ndarray, acc: np.ndarray, rate_hz: float, s: QuetzalSettings):
-    """One qz_batch_ahrs call; returns q (N,4), bias (N,3) float32 and flags (N,) uint8."""
+def _run_quetzal(gyr: np.ndarray, acc: np.ndarray, rate_hz: float, s: QuetzalSettings, full: bool = True):
+    """One qz_batch_ahrs call; returns q (N,4) float32, and bias (N,3) float32 and flags (N,) uint8
+    when ``full`` (else None: the C call then skips writing them)."""
     # Start from the C defaults so a field added to the header never reaches C as zero.
     c = ffi.new("QzAhrsSettings *", lib.qz_ahrs_default_settings())
     for f in dataclasses.fields(s):
@@ -317,15 +318,17 @@ def _run_quetzal(gyr: np.ndarray, acc: np.ndarray, rate_hz: float, s: QuetzalSet
     if lib.qz_ahrs_init(ffi.new("QzAhrs *"), c, dt_s) != lib.QZ_OK:
         raise ValueError(_ahrs_refusal(s, rate_hz, dt_s))
     n = len(gyr)
-    q, bias, flags = empty_rows(n, 4), empty_rows(n, 3), np.zeros(n, dtype=np.uint8)
+    q = empty_rows(n, 4)
+    bias, flags = (empty_rows(n, 3), np.zeros(n, dtype=np.uint8)) if full else (None, None)
     if n:
-        lib.qz_batch_ahrs(c, as_c_array(gyr, "QzVec3"), as_c_array(acc, "QzVec3"), n, dt_s,
-                          as_c_array(q, "QzQuat"), as_c_array(bias, "QzVec3"), ffi.from_buffer("uint8_t[]", flags))
+        lib.qz_batch_ahrs(c, as_c_array(gyr, "QzVec3"), as_c_array(acc, "QzVec3"), n, dt_s, as_c_array(q, "QzQuat"),
+                          as_c_array(bias, "QzVec3") if full else ffi.NULL,
+                          ffi.from_buffer("uint8_t[]", flags) if full else ffi.NULL)
     return q, bias, flags
 
 
 def _quetzal(gyr, acc, rate_hz, s: QuetzalSettings):
-    return _run_quetzal(gyr, acc, rate_hz, s)[0].astype(np.float64)
+    return _run_quetzal(gyr, acc, rate_hz, s, full=False)[0].astype(np.float64)
 
 
 _METHODS: dict[str, _Method] = {

@@ -8,7 +8,7 @@
  *    filtered there (time constant tau_acc_s). Linear accelerations of a body
  *    that does not travel far average out in that frame, while gravity stays put;
  *  - a yaw-free correction q_inc then turns the filtered vector onto the vertical,
- *    so the estimate is q = q_inc * q_gyr (body to an earth frame with z up);
+ *    so the estimate is q = q_inc * q_gyr (body to NED, heading arbitrary);
  *  - the gyro bias is estimated on all three axes: fast while the sensor is at
  *    rest (rest detection on filtered gyro and accelerometer deviations), slowly
  *    during motion from the inclination corrections;
@@ -21,6 +21,7 @@
  * (no magnetometer): the estimate starts at heading 0 and drifts only with the
  * residual vertical gyro bias.
  * Every setting is in physical units, so one tuning serves any sample rate.
+ * Cost: no square root, division or transcendental function on a normal sample.
  */
 #ifndef QZ_AHRS_H
 #define QZ_AHRS_H
@@ -63,9 +64,10 @@ typedef struct {
     float k_bias_rest, k_bias_motion;
     /* State */
     QzQuat q_gyr;              /* body to quasi-inertial frame, strapdown */
-    QzQuat q_inc;              /* quasi-inertial to earth (z up), yaw-free correction */
+    QzQuat q_inc;              /* quasi-inertial to earth, NED (so the output is one product) */
     QzVec3 acc_lp_i;           /* filtered specific force, quasi-inertial frame */
     QzVec3 acc_lp_rate;        /* its rate of change, m/s^3 */
+    float inv_norm;            /* 1 / |acc_lp_i|, tracked by a Newton step per sample, s^2/m */
     QzVec3 bias;               /* gyro bias estimate, rad/s, body */
     QzVec3 rate;               /* last bias-corrected body rate, rad/s */
     QzVec3 rest_gyr_lp, rest_acc_lp;
@@ -88,11 +90,11 @@ void qz_ahrs_reset(QzAhrs *ahrs);
 /* One sample: gyro rad/s and specific force m/s^2 (at rest it points up), body axes. */
 void qz_ahrs_update(QzAhrs *ahrs, QzVec3 gyr, QzVec3 acc);
 
-/* Body-to-earth attitude, earth z up (ENU-like, heading arbitrary), predicted by latency_s. */
-QzQuat qz_ahrs_quat_zup(const QzAhrs *ahrs);
-
-/* Body-to-NED attitude for body FRD axes. */
+/* Body-to-NED attitude for body FRD axes (heading arbitrary), predicted by latency_s. */
 QzQuat qz_ahrs_quat(const QzAhrs *ahrs);
+
+/* The same attitude to an earth frame with z up (ENU-like: x, y swapped, z flipped from NED). */
+QzQuat qz_ahrs_quat_zup(const QzAhrs *ahrs);
 
 /* True while the rest detector holds. */
 bool qz_ahrs_at_rest(const QzAhrs *ahrs);
