@@ -66,5 +66,18 @@ def test_one_white_noise_seed_lands_near_the_truth_for_both_methods():
     r = calib.run(seeds=1, configs=("white",))
     for name in ("quetzal", "imucal"):
         worst = r.configs[0].methods[name].worst
-        # Loose: a few times the analytic white-noise floor of docs/benchmarks.md.
+        # Loose: a few times the white-noise floor of docs/benchmarks.md. The fit's own standard errors must
+        # predict that floor: 0.684 count per sample (noise and quantisation) over 29 s at 400 Hz, over
+        # sqrt(2 (20^2 + 50^2 + 100^2)) deg/s of rate spread, over 0.63 x 0.62 count per deg/s: 0.10 mrad.
+        if name == "quetzal":
+            assert r.configs[0].methods[name].expected["misalignment_mrad"] == pytest.approx(0.1, rel=0.3)
         assert worst["scale_pct"] < 0.15 and worst["bias_dps"] < 0.03 and worst["misalignment_mrad"] < 1.5, name
+
+
+def test_predicted_errors_of_a_diagonal_sensor_are_the_standard_errors_over_the_scales():
+    s = np.diag([0.4, 0.5, 0.25])
+    s_se = np.array([[1e-4, 2e-4, 3e-4], [4e-4, 5e-4, 6e-4], [7e-4, 8e-4, 9e-4]])
+    got = calib.predicted_errors(s, s_se, np.array([1e-3, 2e-3, 3e-3]))
+    np.testing.assert_allclose(got.scale_pct, 100 * np.diag(s_se) / np.diag(s), rtol=1e-12)
+    np.testing.assert_allclose(got.misalignment_mrad, 1000 * (s_se / np.diag(s)[:, None]) * (1 - np.eye(3)), rtol=1e-12)
+    np.testing.assert_allclose(got.bias_dps, [1e-3 / 0.4, 2e-3 / 0.5, 3e-3 / 0.25], rtol=1e-12)

@@ -15,7 +15,9 @@ Errors are those of the calibrated output. With the sensor ``raw = S omega + b``
 counts per deg/s) and a calibration (S', b'), the output is ``inv(S') (raw - b') = (I + E) omega
 - beta`` with ``E = inv(S') S - I`` and ``beta = inv(S') (b' - b)``: the scale error is diag(E)
 (%), the misalignment error the off-diagonal of E (rad, small angles; shown in mrad) and the
-bias error beta (deg/s of rate).
+bias error beta (deg/s of rate). Next to Quetzal's measured RMS the table shows the RMS that its
+fits' own standard errors predict (:func:`predicted_errors`): the floor of this protocol for the
+model, which the measured figures should match.
 """
 
 from __future__ import annotations
@@ -73,6 +75,7 @@ class MethodResult:
     met: dict            # metric -> worst <= target, or None when not evaluated
     fit_s: float         # wall time of the fits, all seeds
     note: str = ""
+    expected: dict = None  # metric -> RMS of the 1-sigma errors the fits' own standard errors predict
 
 
 @dataclass(frozen=True)
@@ -166,7 +169,18 @@ def _fit_quetzal(records):
     from quetzal.calib import calibrate
 
     cal = calibrate(list(records.values()), "full")
-    return cal.sensitivity, cal.bias, cal.plateaus
+    return cal.sensitivity, cal.bias, cal.plateaus, predicted_errors(cal.sensitivity, cal.sensitivity_se, cal.bias_se)
+
+
+def predicted_errors(s, s_se, b_se) -> Errors:
+    """The 1-sigma output errors that a fit's own standard errors imply, to first order.
+
+    d(inv(S') S) = -inv(S) dS and beta = inv(S) db; the rows of S (and the b_i) are fitted
+    separately, so their errors add in quadrature.
+    """
+    inv2 = np.linalg.inv(np.asarray(s, float)) ** 2
+    e = np.sqrt(inv2 @ np.asarray(s_se, float) ** 2)
+    return Errors(100.0 * np.diag(e), np.sqrt(inv2 @ np.asarray(b_se, float) ** 2), 1000.0 * e * (1.0 - np.eye(3)))
 
 
 def _fit_imucal(records, acc, plateaus, rate_hz: float):
@@ -210,13 +224,15 @@ def run(seeds: int = 8, rate_hz: float = RATE_HZ, configs=tuple(CONFIGS)) -> Cal
     sim_s, out, spreads = 0.0, [], []
     for name in configs:
         errs = {"quetzal": [], "imucal": []}
+        predicted = []
         wall = {"quetzal": 0.0, "imucal": 0.0}
         for seed in range(1, seeds + 1):
             t0 = time.perf_counter()
             records, acc = _simulate(seed, rate_hz, name != "white")
             t1 = time.perf_counter()
-            s, b, plateaus = _fit_quetzal(records)
+            s, b, plateaus, pred = _fit_quetzal(records)
             t2 = time.perf_counter()
+            predicted.append(pred)
             errs["quetzal"].append(output_errors(s, b, s_true, b_true))
             if imucal_version is not None and not imucal_note:
                 try:
@@ -230,7 +246,8 @@ def run(seeds: int = 8, rate_hz: float = RATE_HZ, configs=tuple(CONFIGS)) -> Cal
             wall["quetzal"] += t2 - t1
             wall["imucal"] += time.perf_counter() - t2
         methods = {"quetzal": _method("Quetzal full model: calibrate(records, 'full') on all plateaus of the "
-                                      "six runs", errs["quetzal"], wall["quetzal"])}
+                                      "six runs, the bias as a random walk from each run's start (REML)",
+                                      errs["quetzal"], wall["quetzal"], expected=summarize(predicted)[0])}
         methods["imucal"] = _method(
             f"imucal {imucal_version or '(missing)'} TurntableCalibration (Ferraris): bias from the rest plateaus, scale and "
             "misalignment from the integrated 20+50+100 deg/s plateaus about +x, +y, +z", errs["imucal"],
@@ -246,27 +263,29 @@ def run(seeds: int = 8, rate_hz: float = RATE_HZ, configs=tuple(CONFIGS)) -> Cal
     return CalibBench(seeds, rate_hz, setup, truth, dict(TARGETS), tuple(out), sim_s, tuple(notes))
 
 
-def _method(description, errors, fit_s, note="") -> MethodResult:
+def _method(description, errors, fit_s, note="", expected=None) -> MethodResult:
     if not errors:
-        return MethodResult(description, (), {}, {}, {k: None for k in TARGETS}, fit_s, note)
+        return MethodResult(description, (), {}, {}, {k: None for k in TARGETS}, fit_s, note, expected or {})
     rms, worst, met = summarize(errors)
-    return MethodResult(description, tuple(errors), rms, worst, met, fit_s, note)
+    return MethodResult(description, tuple(errors), rms, worst, met, fit_s, note, expected or {})
 
 
 def format_result(r: CalibBench, text_table) -> str:
     out = ["Quetzal bench calib: gyro calibration on simulated rate-table runs, against the known truth",
-           f"  {r.setup}", "  error = of the calibrated output (docs/benchmarks.md); worst and RMS over seeds and axes"]
+           f"  {r.setup}", "  error = of the calibrated output (docs/benchmarks.md); worst and RMS over seeds and axes;",
+           "  expected rms = what the fit's own standard errors predict (the floor of this protocol for the model)"]
     for c in r.configs:
         out += ["", f"{c.name}: {c.description}"]
         rows = []
         for key, unit in UNITS.items():
             for name, m in c.methods.items():
                 if not m.errors:
-                    rows.append([key.rsplit("_", 1)[0], name, "-", "-", f"{r.targets[key]:g} {unit}", "not run"])
+                    rows.append([key.rsplit("_", 1)[0], name, "-", "-", "-", f"{r.targets[key]:g} {unit}", "not run"])
                     continue
-                rows.append([key.rsplit("_", 1)[0], name, f"{m.worst[key]:.4f}", f"{m.rms[key]:.4f}",
+                expected = f"{m.expected[key]:.4f}" if m.expected else "-"
+                rows.append([key.rsplit("_", 1)[0], name, f"{m.worst[key]:.4f}", f"{m.rms[key]:.4f}", expected,
                              f"{r.targets[key]:g} {unit}", "met" if m.met[key] else "NOT met"])
-        out.append(text_table(["metric", "method", "worst", "rms", "target", "verdict"], rows))
+        out.append(text_table(["metric", "method", "worst", "rms", "expected rms", "target", "verdict"], rows))
     out += ["", "methods:"] + [f"  {k}: {m.description}" + (f" [{m.note}]" if m.note else "")
                                for k, m in r.configs[0].methods.items()]
     out += [f"  wall time: simulation {r.sim_s:.1f} s; fits "

@@ -27,10 +27,11 @@ from quetzal.calib.gyro_plateaus import AXES, GyroCalibrationError, GyroRecord, 
 from quetzal.calib.gyro_full import FullFit, fit_full
 
 __all__ = ["AxisLine", "GyroCalibration", "fit_line", "fit_paper", "calibrate", "apply_calibration",
-           "DEG", "MODELS"]
+           "DEG", "MODELS", "DRIFT_MODES"]
 
 DEG = math.pi / 180.0
 MODELS = ("paper", "full")
+DRIFT_MODES = ("auto", "off")
 
 
 @dataclass(frozen=True)
@@ -159,11 +160,14 @@ def apply_calibration(cal: GyroCalibration, raw, temp_c=None, force_mps2=None) -
 
 def calibrate(records, model: str = "full", *, tolerance_dps: float = 0.2, min_duration_s: float = 2.0,
               settle_s: float = 0.5, temp_degree="auto", g_sensitivity: str = "auto",
-              min_temp_span_c: float = 2.0) -> GyroCalibration:
+              min_temp_span_c: float = 2.0, drift: str = "auto") -> GyroCalibration:
     """Finds the plateaus of each record and fits ``model`` ("paper" or "full") to all of them.
 
-    ``temp_degree`` is "auto" or 0..3 and ``g_sensitivity`` "auto", "on" or "off"
-    (both full model only; see :func:`quetzal.calib.gyro_full.fit_full`).
+    ``temp_degree`` is "auto" or 0..3, ``g_sensitivity`` "auto", "on" or "off",
+    ``drift`` "auto" (the bias wanders as a random walk from each log's start,
+    its size estimated from the data, possibly zero) or "off" (a constant bias,
+    least squares on the plateau means): full model only, see
+    :func:`quetzal.calib.gyro_full.fit_full`.
     GyroCalibrationError (one line) for data that cannot support the fit.
     """
     records = [records] if isinstance(records, GyroRecord) else list(records)
@@ -171,11 +175,15 @@ def calibrate(records, model: str = "full", *, tolerance_dps: float = 0.2, min_d
         raise GyroCalibrationError(f"unknown model {model!r}: one of {', '.join(MODELS)}")
     if not records:
         raise GyroCalibrationError("no logs given")
+    if drift not in DRIFT_MODES:
+        raise GyroCalibrationError(f"drift must be {' or '.join(DRIFT_MODES)}, got {drift!r}")
     units = sorted({r.raw_unit for r in records})
     if len(units) > 1:
         raise GyroCalibrationError(f"mixed units: the logs' readings are in {' and '.join(units)}; "
                                    "calibrate one unit at a time")
-    plateaus = tuple(p for r in records for p in find_plateaus(r, tolerance_dps, min_duration_s, settle_s))
+    found = [find_plateaus(r, tolerance_dps, min_duration_s, settle_s) for r in records]
+    plateaus = tuple(p for ps in found for p in ps)
+    owner = np.repeat(np.arange(len(records)), [len(ps) for ps in found])
     notes = []
     if not plateaus:
         raise GyroCalibrationError(f"too few plateaus: none found (the reference is never constant within "
@@ -190,7 +198,8 @@ def calibrate(records, model: str = "full", *, tolerance_dps: float = 0.2, min_d
         notes.append(f"{saturated} plateau(s) touch an ADC rail and are left out")
     if model == "paper":
         return _paper_calibration(plateaus, units[0], notes)
-    fit = fit_full(plateaus, temp_degree=temp_degree, g_sensitivity=g_sensitivity, min_temp_span_c=min_temp_span_c)
+    fit = fit_full(plateaus, temp_degree=temp_degree, g_sensitivity=g_sensitivity, min_temp_span_c=min_temp_span_c,
+                   samples=records if drift == "auto" else None, owner=owner)
     return _full_calibration(fit, plateaus, units[0], notes + list(fit.notes))
 
 
@@ -224,6 +233,8 @@ def _full_calibration(fit: FullFit, plateaus, raw_unit, notes) -> GyroCalibratio
     raw = np.array([p.raw_mean for p in plateaus])
     ref = np.array([p.ref_dps for p in plateaus])
     offset = np.broadcast_to(fit.b, raw.shape).copy()
+    if fit.drift is not None:  # the bias as it had wandered over each plateau
+        offset += fit.drift
     if fit.g is not None:
         offset += np.array([p.force_mps2 for p in plateaus]) @ fit.g.T
     if fit.temp_degree:

@@ -1,12 +1,17 @@
-"""The full gyro error model, one linear least-squares fit over every plateau.
+"""The full gyro error model, one linear fit over every plateau.
 
 Per reading axis i, ``reading_i = S_i . rate + b_i [+ G_i . f] [+ sum_k c_ik (T - T0)^k]``:
 scale and cross-axis terms S (3 x 3, raw units per deg/s), bias b (raw units),
 optionally g-sensitivity G (raw units per m/s^2 of specific force f) and a
 temperature polynomial of the bias (degree chosen on the rest plateaus). The
-three reading axes share one design matrix, so this is three ordinary
-least-squares problems; the standard errors are s_i^2 (X'X)^-1 with
-s_i^2 = RSS_i / (K - p).
+three reading axes share one design matrix.
+
+Given the samples, the bias may wander (:mod:`quetzal.calib.gyro_drift`: a
+random walk from each log's start plus a turn-on offset per log, fitted by
+generalised least squares on block means, the variances by REML); G is then
+kept only when significant. Without them the bias is constant and the fit is
+ordinary least squares on the plateau means, standard errors s_i^2 (X'X)^-1
+with s_i^2 = RSS_i / (K - p).
 """
 
 from __future__ import annotations
@@ -16,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import stats
 
+from quetzal.calib.gyro_drift import BLOCK_S, fit_gls, make_blocks
 from quetzal.calib.gyro_plateaus import AXES, GyroCalibrationError
 
 __all__ = ["FullFit", "fit_full", "MAX_TEMP_DEGREE"]
@@ -24,6 +30,7 @@ MAX_TEMP_DEGREE = 3
 RANK_TOL = 1e-9       # on the singular values of the column-normalised design
 G_RANK_TOL = 1e-2     # orientations must differ by more than an accelerometer's noise
 TEMP_P_VALUE = 0.01   # a higher degree must explain the rest biases at this significance
+G_P_VALUE = 0.01      # with the drift model, G must differ from zero at this significance (Wald)
 
 
 @dataclass(frozen=True, eq=False)
@@ -44,6 +51,7 @@ class FullFit:
     used: np.ndarray
     dof: int
     notes: tuple
+    drift: np.ndarray | None = None  # (K, 3) the bias drift (u + w) over each plateau, raw units; 0 for "off"
 
 
 def _rank(x: np.ndarray, tol: float = RANK_TOL) -> int:
@@ -57,13 +65,17 @@ def _turned(plateaus) -> str:
     return " and ".join(kinds) if kinds else "no axis"
 
 
-def fit_full(plateaus, temp_degree="auto", g_sensitivity: str = "auto", min_temp_span_c: float = 2.0) -> FullFit:
+def fit_full(plateaus, temp_degree="auto", g_sensitivity: str = "auto", min_temp_span_c: float = 2.0,
+             samples=None, owner=None, block_s: float = BLOCK_S) -> FullFit:
     """Fits the full model to ``plateaus`` (saturated ones left out).
 
     ``g_sensitivity``: "auto" fits G when every plateau has a specific force and
     the orientations allow it (four or more, not coplanar), "on" requires it,
     "off" skips it. ``temp_degree``: "auto" (chosen on the rest plateaus when
     their temperatures span at least ``min_temp_span_c``) or 0..3.
+    ``samples`` (the records) and ``owner`` (each plateau's index into them)
+    select the wandering-bias fit on blocks of about ``block_s``; with
+    ``samples`` None the bias is constant (and G, if possible, always fitted).
     """
     if g_sensitivity not in ("auto", "on", "off"):
         raise GyroCalibrationError(f"g_sensitivity must be auto, on or off, got {g_sensitivity!r}")
@@ -123,13 +135,32 @@ def fit_full(plateaus, temp_degree="auto", g_sensitivity: str = "auto", min_temp
     if k < p + 1:
         raise GyroCalibrationError(f"too few plateaus: {k} usable, the full model with {p} unknowns per axis "
                                    f"needs at least {p + 1}")
-    norm = np.linalg.norm(x, axis=0)
-    theta, *_ = np.linalg.lstsq(x / norm, y, rcond=None)
-    theta /= norm[:, None]
-    resid = y - x @ theta
-    s2 = np.sum(resid**2, axis=0) / (k - p)
-    xtx_inv = np.linalg.inv((x / norm).T @ (x / norm)) / np.outer(norm, norm)
-    se = np.sqrt(np.outer(np.diag(xtx_inv), s2))  # (p, 3): column i is reading axis i
+    use_g = force is not None
+    drift = np.zeros(y.shape)
+    if samples is None:
+        theta, cov = _ols(x, y)
+    else:
+        data = make_blocks([(owner[j], samples[owner[j]], j, plateaus[j]) for j in np.flatnonzero(used)], block_s)
+
+        def design(g):
+            cols = [data.ref, np.ones((len(data.n), 1))] + ([data.force] if g else [])
+            return np.hstack(cols + ([(data.temp[:, None] - t_ref) ** np.arange(1, degree + 1)] if degree else []))
+
+        gls = fit_gls(design(use_g), data)
+        if use_g and g_sensitivity == "auto":
+            # Fit G only when the data show one: with a wandering bias, per-run offsets would otherwise pass for it.
+            g_cov = gls.cov[:, 4:7, 4:7]
+            wald = [float(gls.theta[4:7, i] @ np.linalg.solve(g_cov[i], gls.theta[4:7, i])) for i in range(3)]
+            pval = stats.chi2.sf(wald, 3)
+            if np.all(pval >= G_P_VALUE):
+                use_g = False
+                notes.append(f"g-sensitivity not fitted: not significant (Wald p = "
+                             f"{', '.join(f'{v:.2g}' for v in pval)} for x, y, z; it needs p < {G_P_VALUE:g})")
+                gls = fit_gls(design(False), data)
+        theta, cov = gls.theta, gls.cov
+        drift = _plateau_means(gls.random, data, len(plateaus))[used]
+        notes.append(_drift_note(gls, theta[:3].T))
+    se = np.sqrt(np.array([np.diag(c) for c in cov])).T  # (p, 3): column i is reading axis i
     # A reading that does not follow any rate beyond its noise would make inv(S) garbage, not an error.
     with np.errstate(divide="ignore", invalid="ignore"):
         follows = np.nanmax(np.where(se[:3] > 0, np.abs(theta[:3]) / se[:3], np.inf), axis=0) > 5.0
@@ -141,14 +172,45 @@ def fit_full(plateaus, temp_degree="auto", g_sensitivity: str = "auto", min_temp
                                    "matrix cannot be inverted")
     s_cov = np.zeros((9, 9))
     for i in range(3):  # reading axes are fitted separately: no covariance between rows of S
-        s_cov[3 * i:3 * i + 3, 3 * i:3 * i + 3] = s2[i] * xtx_inv[:3, :3]
-    g_slice = slice(4, 7) if force is not None else slice(4, 4)
+        s_cov[3 * i:3 * i + 3, 3 * i:3 * i + 3] = cov[i][:3, :3]
+    g_slice = slice(4, 7) if use_g else slice(4, 4)
     t_slice = slice(g_slice.stop, g_slice.stop + degree)
+    full_drift = np.zeros((len(plateaus), 3))
+    full_drift[used] = drift
     return FullFit(
         s=theta[:3].T.copy(), s_se=se[:3].T.copy(), s_cov=s_cov, b=theta[3].copy(), b_se=se[3].copy(),
-        g=theta[g_slice].T.copy() if force is not None else None, g_se=se[g_slice].T.copy() if force is not None else None,
+        g=theta[g_slice].T.copy() if use_g else None, g_se=se[g_slice].T.copy() if use_g else None,
         temp_degree=degree, temp_ref_c=t_ref if degree else float("nan"), temp_coeffs=theta[t_slice].T.copy(),
-        temp_coeffs_se=se[t_slice].T.copy(), used=used, dof=k - p, notes=tuple(notes))
+        temp_coeffs_se=se[t_slice].T.copy(), used=used, dof=k - p, notes=tuple(notes), drift=full_drift)
+
+
+def _ols(x, y):
+    """Ordinary least squares, the same design for the three reading axes: theta (p, 3), cov (3, p, p)."""
+    k, p = x.shape
+    norm = np.linalg.norm(x, axis=0)
+    theta, *_ = np.linalg.lstsq(x / norm, y, rcond=None)
+    theta /= norm[:, None]
+    resid = y - x @ theta
+    s2 = np.sum(resid**2, axis=0) / (k - p)
+    xtx_inv = np.linalg.inv((x / norm).T @ (x / norm)) / np.outer(norm, norm)
+    return theta, s2[:, None, None] * xtx_inv
+
+
+def _plateau_means(values, data, count):
+    """(count, 3): the sample-weighted mean of per-block ``values`` over each plateau's blocks."""
+    out = np.zeros((count, 3))
+    weight = np.bincount(data.plateau, weights=data.n, minlength=count)
+    for i in range(3):
+        out[:, i] = np.bincount(data.plateau, weights=data.n * values[:, i], minlength=count)
+    return out / np.where(weight > 0, weight, 1.0)[:, None]
+
+
+def _drift_note(gls, s):
+    per_rate = 1.0 / np.abs(np.diag(s))  # raw units to deg/s of rate on each axis
+    fmt = lambda v: ", ".join(f"{x:.3g}" for x in v)  # noqa: E731
+    return ("bias model (REML, x, y, z, in deg/s of rate): white noise " f"{fmt(np.sqrt(gls.sigma2) * per_rate)} "
+            f"per sample, random walk {fmt(np.sqrt(gls.q2) * per_rate)} per sqrt(s), turn-on spread between logs "
+            f"{fmt(np.sqrt(gls.tau2) * per_rate)}; bias = the turn-on bias at each log's first sample")
 
 
 def _temperature_degree(pts, request, force, min_span_c) -> tuple[int, float, str | None]:
