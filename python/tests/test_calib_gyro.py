@@ -601,3 +601,23 @@ def test_cli_other_bad_inputs_give_one_line_and_exit_2(tmp_path, capsys, rng):
         code, out, err = run_cli(capsys, *argv)
         assert code == 2 and out == "", argv
         assert err.count("\n") == 1 and message in err and "Traceback" not in err, (argv, err)
+
+
+def test_cli_drift_off_is_the_constant_bias_fit(tmp_path):
+    """`--drift off` reaches the fit: its JSON records the setting, and a bad value is a usage error."""
+    import json as _json
+
+    from quetzal.cli import main
+
+    log = tmp_path / "table.csv"
+    t = np.arange(0.0, 60.0, 0.01)
+    ref = np.where(t < 15, 0.0, np.where(t < 30, 20.0, np.where(t < 45, 50.0, 100.0)))
+    rng = np.random.default_rng(3)
+    raw = 0.64 * ref + 0.273 + rng.normal(0.0, 0.05, t.size)
+    rows = ["t,ref_x,ref_y,ref_z,raw_x,raw_y,raw_z"]
+    rows += [f"{a:.3f},{r:.1f},0,0,{x:.5f},0.1,-0.2" for a, r, x in zip(t, ref, raw)]
+    log.write_text("\n".join(rows) + "\n")
+    out = tmp_path / "cal.json"
+    assert main(["calibrate", "gyro", str(log), "--model", "paper", "--drift", "off", "--out", str(out)]) == 0
+    assert _json.loads(out.read_text())["settings"]["drift"] == "off"
+    assert main(["calibrate", "gyro", str(log), "--drift", "sideways"]) == 2

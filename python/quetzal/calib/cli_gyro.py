@@ -48,7 +48,11 @@ def register(subparsers) -> None:
     p.add_argument("--temp-degree", choices=("auto", "0", "1", "2", "3"), default="auto",
                    help="temperature polynomial of the bias, full model (default: auto, chosen on the rest plateaus)")
     p.add_argument("--g-sensitivity", choices=("auto", "on", "off"), default="auto",
-                   help="fit the g-sensitivity, full model (default: auto, when the orientations allow)")
+                   help="fit the g-sensitivity, full model (default: auto, when the orientations allow it and, "
+                        "with the drift model, when it is significant)")
+    p.add_argument("--drift", choices=("auto", "off"), default="auto",
+                   help="full model: the bias as a random walk from each log's start, its size estimated "
+                        "(auto, default), or a constant bias (off)")
     p.set_defaults(run=run)
 
 
@@ -62,11 +66,11 @@ def run(args) -> int:
         if target and not Path(target).resolve().parent.is_dir():
             raise UsageError(f"cannot write {target!r}: its folder does not exist", PROG)
     settings = {"tolerance_dps": args.tolerance, "min_duration_s": args.min_plateau, "settle_s": args.settle,
-                "temp_degree": args.temp_degree, "g_sensitivity": args.g_sensitivity}
+                "temp_degree": args.temp_degree, "g_sensitivity": args.g_sensitivity, "drift": args.drift}
     try:
         records = [gyro_io.read_log(path, args.raw_unit) for path in args.logs]
         cal = gyro.calibrate(records, args.model, tolerance_dps=args.tolerance, min_duration_s=args.min_plateau,
-                             settle_s=args.settle, g_sensitivity=args.g_sensitivity,
+                             settle_s=args.settle, g_sensitivity=args.g_sensitivity, drift=args.drift,
                              temp_degree=args.temp_degree if args.temp_degree == "auto" else int(args.temp_degree))
         doc = gyro_io.calibration_document(cal, records, sensor_id=args.sensor_id, settings=settings)
         written = []
