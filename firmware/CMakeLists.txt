@@ -30,6 +30,43 @@ if(QZ_SANITIZE)
     add_link_options(-fsanitize=address,undefined)
 endif()
 
+# libFuzzer (clang only): cmake -S firmware -B build/fuzz -DCMAKE_C_COMPILER=clang -DQZ_FUZZ=ON.
+# The core gets the fuzzer's coverage hooks and both sanitizers; fuzz/ links the fuzzer's main.
+option(QZ_FUZZ "Host, clang: build the libFuzzer target fuzz_node and its seed corpus generator" OFF)
+if(QZ_FUZZ)
+    if(CMAKE_CROSSCOMPILING OR NOT CMAKE_C_COMPILER_ID MATCHES "Clang")
+        message(FATAL_ERROR "QZ_FUZZ needs a host clang (-DCMAKE_C_COMPILER=clang)")
+    endif()
+    add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all
+                        -fno-omit-frame-pointer)
+    add_link_options(-fsanitize=address,undefined)
+endif()
+
+# ---------------------------------------------------------------- MAVLink
+# The link's MAVLink 2 C headers are generated at build time by pymavlink's mavgen from its bundled
+# common.xml (tools/mavgen.py), into this build directory; nothing generated is committed.
+# QZ_PYTHON: a Python with pymavlink (make passes the project's .venv).
+set(QZ_PYTHON "" CACHE FILEPATH "Python interpreter with pymavlink, for mavgen")
+if(NOT QZ_PYTHON)
+    find_program(QZ_PYTHON_FOUND NAMES python3 python REQUIRED)
+    set(QZ_PYTHON "${QZ_PYTHON_FOUND}")
+endif()
+execute_process(COMMAND "${QZ_PYTHON}" -c "import pymavlink" RESULT_VARIABLE QZ_HAVE_PYMAVLINK
+                OUTPUT_QUIET ERROR_QUIET)
+if(NOT QZ_HAVE_PYMAVLINK EQUAL 0)
+    message(FATAL_ERROR "${QZ_PYTHON} cannot import pymavlink, which generates the MAVLink headers: "
+                        "pass -DQZ_PYTHON=/path/to/.venv/bin/python (make venv creates one)")
+endif()
+set(QZ_MAVLINK_DIR "${CMAKE_BINARY_DIR}/mavlink")
+set(QZ_MAVGEN "${CMAKE_CURRENT_SOURCE_DIR}/../tools/mavgen.py")
+add_custom_command(
+    OUTPUT "${QZ_MAVLINK_DIR}/common/mavlink.h"
+    COMMAND "${QZ_PYTHON}" "${QZ_MAVGEN}" "${QZ_MAVLINK_DIR}"
+    DEPENDS "${QZ_MAVGEN}"
+    COMMENT "Generating the MAVLink 2 C headers (pymavlink mavgen, common.xml)"
+    VERBATIM)
+add_custom_target(qz_mavlink DEPENDS "${QZ_MAVLINK_DIR}/common/mavlink.h")
+
 # ---------------------------------------------------------------- the core
 # CONFIGURE_DEPENDS: a new module or test file is picked up by the next build
 # without re-running cmake by hand.
@@ -42,6 +79,10 @@ add_library(quetzal_core STATIC ${QZ_CORE_SOURCES})
 target_include_directories(quetzal_core PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 target_compile_options(quetzal_core PRIVATE ${QZ_WARNINGS})
 target_link_libraries(quetzal_core PUBLIC m)
+# SYSTEM: the generated code is not held to the core's warning flags; the core's own code is.
+# PUBLIC, so the C tests can build and decode frames with the same helpers.
+target_include_directories(quetzal_core SYSTEM PUBLIC "${QZ_MAVLINK_DIR}")
+add_dependencies(quetzal_core qz_mavlink)
 
 # ---------------------------------------------------------------- the port
 if(CMAKE_CROSSCOMPILING)
@@ -68,6 +109,11 @@ if(CMAKE_CROSSCOMPILING)
     set(CMAKE_CROSSCOMPILING_EMULATOR "${QZ_PORT_DIR}/run-qemu.sh")
 endif()
 
+# ---------------------------------------------------------------- the fuzz target
+if(QZ_FUZZ)
+    add_subdirectory(fuzz)
+endif()
+
 # ---------------------------------------------------------------- the tests
 enable_testing()
 
@@ -90,3 +136,8 @@ foreach(test_source IN LISTS QZ_TEST_SOURCES)
         set_tests_properties(${test_name} PROPERTIES ENVIRONMENT "UBSAN_OPTIONS=print_stacktrace=1")
     endif()
 endforeach()
+# The parameter doc is checked against the C table (on QEMU too: semihosting opens host files).
+if(TARGET test_params_doc)
+    target_compile_definitions(test_params_doc PRIVATE
+        QZ_PARAMS_DOC="${CMAKE_CURRENT_SOURCE_DIR}/../docs/parameters.md")
+endif()

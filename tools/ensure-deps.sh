@@ -38,6 +38,19 @@ have_python_headers() {
 sys.exit(not os.path.isfile(os.path.join(sysconfig.get_paths()["include"], "Python.h")))' >/dev/null 2>&1
 }
 
+# The fuzz target needs clang with libFuzzer and the sanitizer runtimes (Debian ships the
+# runtimes apart from clang, in libclang-rt-dev): link a one-line fuzzer to be sure.
+have_libfuzzer() {
+    have clang || return 1
+    local dir rc
+    dir=$(mktemp -d) || return 1
+    printf '#include <stddef.h>\n#include <stdint.h>\nint LLVMFuzzerTestOneInput(const uint8_t *d, size_t n) { (void)d; (void)n; return 0; }\n' >"$dir/f.c"
+    clang -fsanitize=fuzzer,address,undefined "$dir/f.c" -o "$dir/f" >/dev/null 2>&1
+    rc=$?
+    rm -rf "$dir"
+    return $rc
+}
+
 # package  check...
 checks=(
     "cmake                    have cmake"
@@ -52,6 +65,8 @@ checks=(
     "python3-venv             have_python_venv"
     "python3-dev              have_python_headers"
     "valgrind                 have valgrind"
+    "clang                    have clang"
+    "libclang-rt-dev          have_libfuzzer"
 )
 
 missing_packages() {

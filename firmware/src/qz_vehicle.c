@@ -174,3 +174,23 @@ QzStatus qz_step(QzVehicle *v, const QzVehicleInputs *in, QzVehicleOutputs *out)
     out->flags = flags;
     return status;
 }
+
+QzStatus qz_vehicle_motor_test(const QzVehicle *v, int motor, float throttle, QzVehicleOutputs *out)
+{
+    if (v->armed || out->armed || motor < 0 || motor >= QZ_MOTOR_COUNT || !isfinite(throttle)) {
+        return QZ_ERR_ARG;
+    }
+    float t[QZ_MOTOR_COUNT] = {0.0f, 0.0f, 0.0f, 0.0f};
+    t[motor] = throttle > 0.0f ? (throttle < 1.0f ? throttle : 1.0f) : 0.0f;
+    QzEscOutput driven;
+    const QzVehicleSettings *s = &v->settings;
+    if (qz_esc_output(&s->esc, true, t, s->timer_clock_hz, s->timer_max_counts, &driven) != QZ_OK) {
+        return QZ_ERR_ARG;
+    }
+    /* Only the tested motor takes the armed pulse; the others keep qz_step's stop pulse. */
+    out->esc.duty_pct[motor] = driven.duty_pct[motor];
+    out->esc.pulse_us[motor] = driven.pulse_us[motor];
+    out->esc.compare[motor] = driven.compare[motor];
+    out->motor_throttle[motor] = t[motor];
+    return QZ_OK;
+}

@@ -11,7 +11,11 @@
 #include "qz_mixer.h"
 #include "qz_esc.h"
 #include "qz_airframe.h"
+#include "qz_supervisor.h"
 #include "qz_vehicle.h"
+#include "qz_params.h"
+#include "qz_link.h"
+#include "qz_node.h"
 #include "qz_batch.h"
 
 #endif

@@ -108,4 +108,12 @@ QzStatus qz_vehicle_init(QzVehicle *vehicle, const QzVehicleSettings *settings);
  */
 QzStatus qz_step(QzVehicle *vehicle, const QzVehicleInputs *in, QzVehicleOutputs *out);
 
+/*
+ * A bench motor test on a disarmed tick: after qz_step has filled *out (every ESC at the stop
+ * pulse), drives one motor (0..3) at throttle in [0, 1] (clamped) and leaves the others stopped.
+ * The caller caps the throttle and the duration. QZ_ERR_ARG (out untouched) when the vehicle is
+ * armed, the motor index is out of range or the throttle is not finite.
+ */
+QzStatus qz_vehicle_motor_test(const QzVehicle *vehicle, int motor, float throttle, QzVehicleOutputs *out);
+
 #endif

@@ -11,6 +11,7 @@
 #include <stdio.h>
 
 #include "quetzal/qz.h"
+#include "common/mavlink.h" /* generated into the build directory (tools/mavgen.py) */
 
 #define SYST_CSR (*(volatile uint32_t *)0xE000E010u)
 #define SYST_RVR (*(volatile uint32_t *)0xE000E014u)
@@ -97,11 +98,44 @@ int main(void)
     sink += out.esc.duty_pct[0];
     double tick_insn = per_count * (double)elapsed(t0, t1) / N;
 
+    /* The node tick (link + vehicle), with nothing received and with one MANUAL_CONTROL per tick;
+     * it sends its due telemetry either way (the default SR_* rates at 10 Hz ticks). */
+    static QzNode node;
+    static uint8_t tx[QZ_NODE_TX_MIN_CAPACITY];
+    uint8_t frame[MAVLINK_MAX_PACKET_LEN];
+    mavlink_status_t gcs = {0};
+    mavlink_message_t mc;
+    mavlink_msg_manual_control_pack_status(255, 190, &gcs, &mc, 1, 0, 0, 300, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0);
+    uint16_t frame_len = mavlink_msg_to_send_buffer(frame, &mc);
+    double node_insn[2];
+    size_t tx_bytes = 0;
+    for (int with_rx = 0; with_rx < 2; with_rx++) {
+        qz_node_init(&node, NULL, 1);
+        QzNodeInputs ni = {0u, {420u, 418u, 419u}, {512u, 511u, 202u}, 11.1f, 1.0f, NULL, 0u, tx, sizeof tx};
+        QzNodeOutputs no;
+        t0 = now();
+        for (int i = 1; i <= N; i++) {
+            ni.time_us = 100000u * (uint64_t)i;
+            ni.gyro_counts[0] = (uint16_t)(420 + (i & 3));
+            ni.rx = with_rx ? frame : NULL;
+            ni.rx_len = with_rx ? frame_len : 0u;
+            qz_node_step(&node, &ni, &no);
+            tx_bytes += no.tx_len;
+        }
+        t1 = now();
+        node_insn[with_rx] = per_count * (double)elapsed(t0, t1) / N;
+    }
+    sink += (float)tx_bytes;
+
     printf("instructions per call on Cortex-M4F (QEMU icount):\n");
     printf("  qz_ahrs_update            %7.0f\n", ahrs_insn);
     printf("  qz_ahrs_quat              %7.0f\n", quat_insn);
     printf("  qz_paper_attitude_update  %7.0f  (h = 0.1 s, one RK4 step)\n", paper_insn);
     printf("  qz_step (vehicle tick)    %7.0f  (Quetzal's estimator, open loop, mixer, ESC)\n", tick_insn);
-    printf("state: QzAhrs %u bytes, QzVehicle %u bytes\n", (unsigned)sizeof(QzAhrs), (unsigned)sizeof(QzVehicle));
+    printf("  qz_node_step, no rx       %7.0f  (vehicle tick + link, telemetry at the SR_* rates)\n", node_insn[0]);
+    printf("  qz_node_step, MANUAL_CTRL %7.0f  (one %u-byte frame parsed and handled per tick)\n", node_insn[1],
+           (unsigned)frame_len);
+    printf("state: QzAhrs %u bytes, QzVehicle %u bytes, QzNode %u bytes\n", (unsigned)sizeof(QzAhrs),
+           (unsigned)sizeof(QzVehicle), (unsigned)sizeof(QzNode));
     return 0;
 }

@@ -1,0 +1,51 @@
+/*
+ * The ground link's state: MAVLink 2 framing, signing, the reply queue and
+ * the telemetry schedule, held for the node (qz_node.h) in opaque storage.
+ *
+ * The MAVLink C library is generated at build time (tools/mavgen.py) and is
+ * private to the core's sources (src/qz_link_priv.h), so this header, which
+ * cffi reads as it is, names none of its types: QzLink is a block of words
+ * large enough for the private state (checked at compile time). The port
+ * never touches it; it only owns the QzNode that holds it.
+ * What goes over the link is described in docs/link.md.
+ */
+#ifndef QZ_LINK_H
+#define QZ_LINK_H
+
+#include <stdint.h>
+#include "qz_params.h"
+
+/* 8-byte words of private link state (src/qz_link_priv.h asserts that it fits). */
+#define QZ_LINK_STORAGE_WORDS 320
+
+typedef struct {
+    uint64_t storage[QZ_LINK_STORAGE_WORDS];
+} QzLink;
+
+/* Telemetry streams, the index into QzLinkSettings.rate_hz (parameters SR_*). */
+typedef enum {
+    QZ_STREAM_HEARTBEAT = 0,      /* HEARTBEAT */
+    QZ_STREAM_SYS_STATUS = 1,     /* SYS_STATUS */
+    QZ_STREAM_ATTITUDE = 2,       /* ATTITUDE (3-2-1 angles, body rates) */
+    QZ_STREAM_ATTITUDE_QUATERNION = 3, /* ATTITUDE_QUATERNION */
+    QZ_STREAM_SCALED_IMU = 4,     /* SCALED_IMU: calibrated rates (mrad/s), specific force (mG) */
+    QZ_STREAM_RAW_IMU = 5,        /* RAW_IMU: the ADC counts */
+    QZ_STREAM_SERVO_OUTPUT_RAW = 6, /* SERVO_OUTPUT_RAW: ESC pulses, us */
+    QZ_STREAM_BATTERY_STATUS = 7, /* BATTERY_STATUS */
+    QZ_STREAM_COUNT = 8
+} QzTelemetryStream;
+
+/* Link counters since qz_node_init (they wrap at 2^32). */
+typedef struct {
+    uint32_t rx_bytes;
+    uint32_t rx_messages;         /* frames with a good checksum */
+    uint32_t rx_crc_errors;       /* frames dropped for a bad checksum (or an unknown message id) */
+    uint32_t rx_rejected_unsigned;/* state-changing messages without a signature while signing is on */
+    uint32_t rx_bad_signature;    /* signed frames whose signature does not verify (dropped) */
+    uint32_t rx_replayed;         /* signed frames with an old timestamp: replays (dropped) */
+    uint32_t tx_messages;
+    uint32_t tx_bytes;
+    uint32_t tx_replies_dropped;  /* replies that found the reply queue full (more asked than sent) */
+} QzLinkStats;
+
+#endif

@@ -1,0 +1,125 @@
+/*
+ * The link's private side: the only place that includes the MAVLink C library that
+ * tools/mavgen.py generates into the build directory (pymavlink's common.xml).
+ *
+ * Only the re-entrant parts of the library are used: mavlink_frame_char_buffer with the buffers
+ * below, the *_pack_status / *_encode_status packers with our own tx status, and the signing
+ * helpers on our own signing state. The channel-table functions (mavlink_parse_char,
+ * mavlink_get_channel_status, the plain *_pack) keep mutable statics and are never called; being
+ * static inline, they are never emitted either (tools/check-arm-objects.sh would see them).
+ */
+#ifndef QZ_LINK_PRIV_H
+#define QZ_LINK_PRIV_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "common/mavlink.h"
+#include "quetzal/qz_link.h"
+
+enum {
+    QZ_COMPONENT_ID = MAV_COMP_ID_AUTOPILOT1,
+    QZ_REPLY_QUEUE = 32,          /* ACKs, PARAM_VALUEs, requested messages waiting for room */
+    QZ_TEXT_QUEUE = 8,            /* STATUSTEXTs waiting for room */
+    QZ_TEXT_LEN = MAVLINK_MSG_STATUSTEXT_FIELD_TEXT_LEN
+};
+
+typedef enum {
+    QZ_REPLY_ACK = 1,             /* COMMAND_ACK: c command, a result, b progress */
+    QZ_REPLY_PARAM_VALUE = 2,     /* PARAM_VALUE: c table index */
+    QZ_REPLY_MESSAGE = 3,         /* a message by id (REQUEST_MESSAGE): c message id */
+    QZ_REPLY_MISSION_COUNT = 4,   /* MISSION_COUNT 0: a mission type */
+    QZ_REPLY_FTP_NAK = 5          /* FILE_TRANSFER_PROTOCOL NAK: c seq, a error, b session, d opcode */
+} QzReplyKind;
+
+typedef struct {
+    uint8_t kind;
+    uint8_t target_system, target_component;
+    uint8_t a, b, d;
+    uint16_t c;
+} QzReply;
+
+typedef struct {
+    uint8_t severity;             /* MAV_SEVERITY */
+    char text[QZ_TEXT_LEN];       /* not NUL-terminated when full, as the message allows */
+} QzTextReply;
+
+/* The bytes of one tick's transmission. */
+typedef struct {
+    uint8_t *buf;
+    size_t cap;
+    size_t len;
+} QzTx;
+
+typedef struct {
+    /* mavlink_message_t is packed; aligned here so the payload's fields are at their natural
+     * alignment for the decoders (a Cortex-M4 faults on unaligned float loads). */
+    _Alignas(8) mavlink_message_t rx_work; /* the frame being parsed */
+    _Alignas(8) mavlink_message_t rx_msg;  /* the last complete frame */
+    _Alignas(8) mavlink_message_t tx_msg;  /* the frame being packed */
+    mavlink_status_t rx_status;
+    mavlink_status_t tx_status;   /* .signing points at signing while it is on (set each tick) */
+    mavlink_signing_t signing;
+    mavlink_signing_streams_t streams;
+    bool signing_on;
+    bool sign_clock_set;
+    uint64_t sign_base_10us;      /* signing time at the tick time sign_base_us */
+    uint64_t sign_base_us;
+    uint8_t system_id;
+    QzLinkStats stats;
+    QzReply reply[QZ_REPLY_QUEUE];
+    uint8_t reply_head, reply_count;
+    QzTextReply text[QZ_TEXT_QUEUE];
+    uint8_t text_head, text_count;
+    uint64_t next_due_us[QZ_STREAM_COUNT]; /* telemetry schedule, tick time */
+    bool schedule_set;
+    int32_t param_list_next;      /* next index of a PARAM_REQUEST_LIST being streamed; -1 none */
+    uint8_t param_list_system, param_list_component;
+    uint64_t unsigned_notice_us;  /* last STATUSTEXT about rejected unsigned messages */
+    bool unsigned_noticed;
+    bool params_changed;          /* a parameter changed this tick */
+    bool hb_armed;                /* the armed bit of the last HEARTBEAT sent */
+} QzLinkState;
+
+_Static_assert(sizeof(QzLinkState) <= sizeof(QzLink), "QzLink storage is too small: raise QZ_LINK_STORAGE_WORDS");
+_Static_assert(_Alignof(QzLinkState) <= _Alignof(QzLink), "QzLink storage is not aligned enough");
+
+static inline QzLinkState *qz_link_state(QzLink *link) { return (QzLinkState *)(void *)link->storage; }
+static inline const QzLinkState *qz_link_cstate(const QzLink *link)
+{
+    return (const QzLinkState *)(const void *)link->storage;
+}
+
+/* qz_link.c */
+void qz_link_init(QzLinkState *l, uint8_t system_id);
+void qz_link_set_key(QzLinkState *l, const uint8_t *key32, uint64_t timestamp_10us);
+/* Start of a tick: the signing clock follows the tick time; pointers into the state are renewed
+ * (the port may have moved the node between ticks). */
+void qz_link_begin_tick(QzLinkState *l, uint64_t time_us);
+/* Room for one frame of at most max_payload bytes (signature included when signing). */
+bool qz_link_room(const QzLinkState *l, const QzTx *tx, size_t max_payload);
+/* Serialises l->tx_msg into tx (after qz_link_room said yes). */
+void qz_link_emit(QzLinkState *l, QzTx *tx);
+/* Queues a reply; false (and counted) when the queue is full. */
+bool qz_link_reply(QzLinkState *l, const QzReply *reply);
+/* Queues a STATUSTEXT (cut at 50 characters); false (and counted) when the queue is full. */
+bool qz_link_text(QzLinkState *l, uint8_t severity, const char *text);
+
+/* qz_link_rx.c: frames rx[*pos..len) up to the next complete message (in l->rx_msg) and returns
+ * true, *authenticated false only for an unsigned frame while signing is on. Frames with a bad
+ * checksum, a bad signature or a replayed timestamp are counted and skipped. */
+bool qz_link_next(QzLinkState *l, const uint8_t *rx, size_t len, size_t *pos, bool *authenticated);
+
+/* Text building without printf (the core has no stdio): a bounded, NUL-terminated line. */
+typedef struct {
+    char s[QZ_TEXT_LEN + 1];
+    size_t n;
+} QzText;
+void qz_text_init(QzText *t);
+void qz_text_str(QzText *t, const char *s);
+void qz_text_int(QzText *t, int32_t value);
+/* value with `decimals` (0..4) digits after the point, rounded; "nan" / "inf" spelled out. */
+void qz_text_fixed(QzText *t, float value, int decimals);
+
+#endif

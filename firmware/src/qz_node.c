@@ -1,0 +1,170 @@
+/*
+ * The firmware application's tick (see qz_node.h): ground link in, failsafe, vehicle tick,
+ * link out. Message handling is in qz_node_rx.c, commands in qz_node_commands.c, the parameter
+ * protocol in qz_node_params.c, what follows qz_step in qz_node_outputs.c, and everything sent in
+ * qz_node_tx.c and qz_node_telemetry.c.
+ */
+#include "qz_node_priv.h"
+
+#include <math.h>
+#include <string.h>
+
+QzStatus qz_node_init(QzNode *node, const QzParamStore *store, uint8_t system_id)
+{
+    if (node == NULL || system_id == 0u) { /* system 0 is MAVLink's broadcast address */
+        return QZ_ERR_ARG;
+    }
+    QzParams params;
+    QzVehicleSettings vs;
+    QzLinkSettings ls;
+    qz_params_defaults(&params);
+    if (qz_params_apply(&params, &vs, &ls) != QZ_OK) {
+        return QZ_ERR_ARG;
+    }
+    memset(node, 0, sizeof *node);
+    if (qz_vehicle_init(&node->vehicle, &vs) != QZ_OK) {
+        return QZ_ERR_ARG;
+    }
+    node->params = params;
+    node->link_settings = ls;
+    node->motor_test_motor = -1;
+    if (store != NULL) {
+        node->store = *store;
+    }
+    qz_link_init(qz_node_link(node), system_id);
+    qz_node_params_load(node);
+    return QZ_OK;
+}
+
+void qz_node_set_signing_key(QzNode *node, const uint8_t *key32, uint64_t timestamp_10us)
+{
+    if (node != NULL) {
+        qz_link_set_key(qz_node_link(node), key32, timestamp_10us);
+    }
+}
+
+QzStatus qz_node_link_stats(const QzNode *node, QzLinkStats *stats)
+{
+    if (node == NULL || stats == NULL) {
+        return QZ_ERR_ARG;
+    }
+    *stats = qz_link_cstate(&node->link)->stats;
+    return QZ_OK;
+}
+
+static bool link_ok(const QzNode *n, uint64_t time_us)
+{
+    if (!n->has_ground || time_us < n->last_ground_us) {
+        return n->has_ground;
+    }
+    return (float)(time_us - n->last_ground_us) * 1e-6f <= n->link_settings.failsafe_timeout_s;
+}
+
+/* Link loss while armed: act once per loss, in this tick, before qz_step sees the commands. */
+static void run_failsafe(QzNode *n, uint64_t time_us, QzNodeOutputs *out)
+{
+    if (link_ok(n, time_us)) {
+        n->link_lost_reported = false;
+        return;
+    }
+    if (!(n->vehicle.armed || n->arm_request) || n->link_lost_reported) {
+        return;
+    }
+    n->link_lost_reported = true;
+    out->failsafe = true;
+    QzText t;
+    qz_text_init(&t);
+    qz_text_str(&t, "Failsafe: no ground link for ");
+    qz_text_fixed(&t, (float)(time_us - n->last_ground_us) * 1e-6f, 2);
+    if (n->link_settings.failsafe_action == QZ_FAILSAFE_HOLD_THROTTLE) {
+        qz_text_str(&t, " s, holding throttle");
+    } else {
+        qz_text_str(&t, " s, disarmed");
+        n->arm_request = false;
+        n->throttle = 0.0f;
+    }
+    qz_link_text(qz_node_link(n), MAV_SEVERITY_CRITICAL, t.s);
+}
+
+/* Nothing runs on bad arguments: the motors get the stop pulse and the vehicle is disarmed. */
+static void safe_outputs(QzNode *node, QzNodeOutputs *out)
+{
+    if (node == NULL) {
+        return;
+    }
+    node->arm_request = false;
+    node->vehicle.armed = false;
+    node->motor_test_until_us = 0u;
+    float idle[QZ_MOTOR_COUNT] = {0.0f, 0.0f, 0.0f, 0.0f};
+    const QzVehicleSettings *s = &node->vehicle.settings;
+    qz_esc_output(&s->esc, false, idle, s->timer_clock_hz, s->timer_max_counts, &out->vehicle.esc);
+    out->vehicle.q = (QzQuat){1.0f, 0.0f, 0.0f, 0.0f};
+}
+
+static void report_arming(QzNode *n, bool armed)
+{
+    if (armed != n->was_armed) {
+        qz_link_text(qz_node_link(n), MAV_SEVERITY_INFO, armed ? "Armed" : "Disarmed");
+    }
+    n->was_armed = armed;
+}
+
+QzStatus qz_node_step(QzNode *node, const QzNodeInputs *in, QzNodeOutputs *out)
+{
+    if (out == NULL) {
+        safe_outputs(node, &(QzNodeOutputs){0});
+        return QZ_ERR_ARG;
+    }
+    memset(out, 0, sizeof *out);
+    if (node == NULL || in == NULL || in->tx == NULL || in->tx_capacity < QZ_NODE_TX_MIN_CAPACITY ||
+        (in->rx == NULL && in->rx_len > 0u)) {
+        safe_outputs(node, out);
+        return QZ_ERR_ARG;
+    }
+    QzLinkState *l = qz_node_link(node);
+    qz_link_begin_tick(l, in->time_us);
+    if (!node->has_boot) {
+        node->boot_us = in->time_us;
+        node->has_boot = true;
+    }
+    l->params_changed = false;
+
+    size_t pos = 0;
+    bool authenticated = false;
+    while (in->rx != NULL && qz_link_next(l, in->rx, in->rx_len, &pos, &authenticated)) {
+        qz_node_handle(node, &l->rx_msg, authenticated, in->time_us);
+    }
+    run_failsafe(node, in->time_us, out);
+
+    QzVehicleInputs vin;
+    vin.time_us = in->time_us;
+    memcpy(vin.gyro_counts, in->gyro_counts, sizeof vin.gyro_counts);
+    memcpy(vin.acc_counts, in->acc_counts, sizeof vin.acc_counts);
+    vin.arm = node->arm_request;
+    vin.throttle = node->throttle;
+    QzStatus status = qz_step(&node->vehicle, &vin, &out->vehicle);
+    qz_node_after_step(node, in->time_us, &out->vehicle);
+    report_arming(node, out->vehicle.armed);
+    node->last_flags = out->vehicle.flags;
+
+    out->link_ok = link_ok(node, in->time_us);
+    out->params_changed = l->params_changed;
+    out->custom_mode = node->calibrate_gyro_pending ? QZ_MODE_CALIBRATING
+                       : node->motor_test_until_us != 0u ? QZ_MODE_MOTOR_TEST
+                                                         : QZ_MODE_OPEN_LOOP;
+    QzTx tx = {in->tx, in->tx_capacity, 0u};
+    qz_node_transmit(node, in, out, &tx);
+    out->tx_len = tx.len;
+    return status;
+}
+
+uint8_t qz_node_system_status(const QzNode *node, const QzNodeOutputs *out)
+{
+    if (!out->vehicle.armed) {
+        return MAV_STATE_STANDBY;
+    }
+    uint32_t faults = QZ_VEHICLE_GYRO_SATURATED | QZ_VEHICLE_ACC_SATURATED | QZ_VEHICLE_ATTITUDE_SINGULAR;
+    return (!out->link_ok || (node->last_flags & faults) != 0u) ? MAV_STATE_CRITICAL : MAV_STATE_ACTIVE;
+}
+
+bool qz_node_link_ok(const QzNode *node, uint64_t time_us) { return link_ok(node, time_us); }

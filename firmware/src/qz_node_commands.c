@@ -1,0 +1,224 @@
+/*
+ * COMMAND_LONG / COMMAND_INT: every command addressed to us gets a COMMAND_ACK (see docs/link.md).
+ * Arm/disarm and kill, the motor test, the gyro calibration at rest, message requests.
+ */
+#include "qz_node_priv.h"
+
+#include <math.h>
+
+void qz_node_ack(QzNode *n, uint16_t command, uint8_t result, uint8_t progress, uint8_t system,
+                 uint8_t component)
+{
+    QzReply r = {QZ_REPLY_ACK, system, component, result, progress, 0u, command};
+    qz_link_reply(qz_node_link(n), &r);
+}
+
+static void say(QzNode *n, uint8_t severity, const char *text) { qz_link_text(qz_node_link(n), severity, text); }
+
+static void ack(QzNode *n, const QzCommand *c, uint8_t result)
+{
+    qz_node_ack(n, c->command, result, 0u, c->source_system, c->source_component);
+}
+
+void qz_node_kill(QzNode *n, const char *why)
+{
+    n->arm_request = false;
+    n->throttle = 0.0f;
+    n->motor_test_until_us = 0u;
+    n->motor_test_motor = -1;
+    if (n->calibrate_gyro_pending) {
+        qz_node_calibration_finish(n, MAV_RESULT_FAILED);
+    }
+    say(n, MAV_SEVERITY_CRITICAL, why);
+}
+
+/* The checks an arm request passes before the vehicle sees it (the vehicle checks the throttle
+ * again when it arms). */
+static bool may_arm(QzNode *n, uint64_t time_us, QzText *why)
+{
+    qz_text_init(why);
+    qz_text_str(why, "Arm refused: ");
+    float max = n->vehicle.settings.arm_max_throttle;
+    if (!qz_node_link_ok(n, time_us)) {
+        qz_text_str(why, "no GCS heartbeat or MANUAL_CONTROL");
+    } else if (n->throttle > max) {
+        qz_text_str(why, "throttle not low (");
+        qz_text_int(why, (int32_t)lroundf(n->throttle * 100.0f));
+        qz_text_str(why, " % > ");
+        qz_text_int(why, (int32_t)lroundf(max * 100.0f));
+        qz_text_str(why, " %)");
+    } else if (n->calibrate_gyro_pending) {
+        qz_text_str(why, "gyro calibration running");
+    } else if (n->motor_test_until_us != 0u) {
+        qz_text_str(why, "motor test running");
+    } else if ((n->last_flags & (QZ_VEHICLE_GYRO_SATURATED | QZ_VEHICLE_ACC_SATURATED)) != 0u) {
+        qz_text_str(why, "IMU saturated");
+    } else {
+        return true;
+    }
+    return false;
+}
+
+static void arm_disarm(QzNode *n, const QzCommand *c, uint64_t time_us)
+{
+    bool force = c->param[1] == QZ_ARM_FORCE_MAGIC;
+    if (!(c->param[0] > 0.5f)) {
+        if (force) {
+            qz_node_kill(n, "Kill: forced disarm");
+        }
+        n->arm_request = false;
+        ack(n, c, MAV_RESULT_ACCEPTED);
+        return;
+    }
+    QzText why;
+    if (!may_arm(n, time_us, &why)) { /* force does not skip the checks on a test stand */
+        ack(n, c, MAV_RESULT_DENIED);
+        say(n, MAV_SEVERITY_WARNING, why.s);
+        return;
+    }
+    n->arm_request = true;
+    if (n->vehicle.armed) {
+        ack(n, c, MAV_RESULT_ACCEPTED);
+        return;
+    }
+    /* Answered after this tick's qz_step has tried, so the ACK says what happened. */
+    n->arm_ack_pending = true;
+    n->arm_ack_system = c->source_system;
+    n->arm_ack_component = c->source_component;
+}
+
+static void motor_test(QzNode *n, const QzCommand *c, uint64_t time_us)
+{
+    const char *no = NULL;
+    uint8_t result = MAV_RESULT_DENIED;
+    float inst = c->param[0], pct = c->param[2], secs = c->param[3];
+    if (n->vehicle.armed || n->arm_request || n->calibrate_gyro_pending) {
+        no = "Motor test refused: armed or calibrating";
+        result = MAV_RESULT_TEMPORARILY_REJECTED;
+    } else if (!(inst >= 1.0f && inst <= (float)QZ_MOTOR_COUNT) || inst != floorf(inst)) {
+        no = "Motor test: the motor must be 1-4";
+    } else if (c->param[1] != (float)MOTOR_TEST_THROTTLE_PERCENT) {
+        no = "Motor test: only MOTOR_TEST_THROTTLE_PERCENT";
+    } else if (!(pct >= 0.0f && pct <= 100.0f) || !(secs >= 0.0f && secs <= 1e6f)) {
+        no = "Motor test: throttle 0-100 %, timeout >= 0 s";
+    } else if (c->param[4] > 1.0f) {
+        no = "Motor test: one motor at a time";
+    }
+    if (no != NULL) {
+        ack(n, c, result);
+        say(n, MAV_SEVERITY_WARNING, no);
+        return;
+    }
+    float thr = fminf(pct * 0.01f, n->link_settings.motor_test_max_throttle);
+    float dur = fminf(secs, n->link_settings.motor_test_max_s);
+    ack(n, c, MAV_RESULT_ACCEPTED);
+    if (!(thr > 0.0f) || !(dur > 0.0f)) {
+        n->motor_test_until_us = 0u;
+        say(n, MAV_SEVERITY_INFO, "Motor test stopped");
+        return;
+    }
+    n->motor_test_motor = (int8_t)(inst - 1.0f);
+    n->motor_test_throttle = thr;
+    n->motor_test_until_us = time_us + (uint64_t)(dur * 1e6f);
+    QzText t;
+    qz_text_init(&t);
+    qz_text_str(&t, "Motor test: motor ");
+    qz_text_int(&t, (int32_t)inst);
+    qz_text_str(&t, " at ");
+    qz_text_fixed(&t, thr * 100.0f, 1);
+    qz_text_str(&t, " % for ");
+    qz_text_fixed(&t, dur, 1);
+    qz_text_str(&t, pct * 0.01f > thr || secs > dur ? " s (capped)" : " s");
+    say(n, MAV_SEVERITY_INFO, t.s);
+}
+
+static void calibration(QzNode *n, const QzCommand *c, uint64_t time_us)
+{
+    bool others = false;
+    for (int i = 1; i < 7; i++) {
+        others = others || c->param[i] != 0.0f;
+    }
+    if (others) {
+        ack(n, c, MAV_RESULT_UNSUPPORTED);
+        say(n, MAV_SEVERITY_WARNING, "Calibration: only the gyro (param1 = 1)");
+    } else if (c->param[0] == 0.0f) { /* all zero: cancel */
+        if (n->calibrate_gyro_pending) {
+            qz_node_calibration_finish(n, MAV_RESULT_FAILED);
+            say(n, MAV_SEVERITY_INFO, "Gyro calibration cancelled");
+        }
+        ack(n, c, MAV_RESULT_ACCEPTED);
+    } else if (c->param[0] != 1.0f) {
+        ack(n, c, MAV_RESULT_DENIED);
+    } else if (n->vehicle.armed || n->arm_request || n->motor_test_until_us != 0u) {
+        ack(n, c, MAV_RESULT_TEMPORARILY_REJECTED);
+        say(n, MAV_SEVERITY_WARNING, "Gyro calibration refused: armed or motor test");
+    } else if (n->calibrate_gyro_pending) {
+        ack(n, c, MAV_RESULT_IN_PROGRESS);
+    } else {
+        n->calibrate_gyro_pending = true;
+        n->gyro_cal.attempt = 0u;
+        n->gyro_cal.requester_system = c->source_system;
+        n->gyro_cal.requester_component = c->source_component;
+        qz_node_calibration_window(&n->gyro_cal, time_us);
+        ack(n, c, MAV_RESULT_IN_PROGRESS);
+        say(n, MAV_SEVERITY_INFO, "Gyro calibration: keep the vehicle still");
+    }
+}
+
+static void request_message(QzNode *n, const QzCommand *c, float id)
+{
+    uint32_t msgid = id >= 0.0f && id < 16777216.0f ? (uint32_t)id : UINT32_MAX;
+    if (!qz_node_can_send(msgid)) {
+        ack(n, c, MAV_RESULT_DENIED);
+        return;
+    }
+    ack(n, c, MAV_RESULT_ACCEPTED);
+    QzReply r = {QZ_REPLY_MESSAGE, c->source_system, c->source_component, 0u, 0u, 0u, (uint16_t)msgid};
+    qz_link_reply(qz_node_link(n), &r);
+}
+
+static const uint32_t kStreamMsg[QZ_STREAM_COUNT] = {
+    MAVLINK_MSG_ID_HEARTBEAT, MAVLINK_MSG_ID_SYS_STATUS, MAVLINK_MSG_ID_ATTITUDE,
+    MAVLINK_MSG_ID_ATTITUDE_QUATERNION, MAVLINK_MSG_ID_SCALED_IMU, MAVLINK_MSG_ID_RAW_IMU,
+    MAVLINK_MSG_ID_SERVO_OUTPUT_RAW, MAVLINK_MSG_ID_BATTERY_STATUS};
+
+/* SET_MESSAGE_INTERVAL sets the stream's SR_* parameter (not saved by itself). */
+static void message_interval(QzNode *n, const QzCommand *c)
+{
+    int sr = qz_params_find("SR_HEARTBEAT");
+    for (int s = 0; s < QZ_STREAM_COUNT && sr >= 0; s++) {
+        if (c->param[0] == (float)kStreamMsg[s]) {
+            QzParamInfo info;
+            qz_params_info((size_t)(sr + s), &info);
+            float us = c->param[1];
+            float hz = us < 0.0f ? 0.0f : (us == 0.0f ? info.default_value : 1e6f / us);
+            QzText why;
+            bool ok = qz_node_param_change(n, (size_t)(sr + s), hz, false, &why) == QZ_OK;
+            ack(n, c, ok ? MAV_RESULT_ACCEPTED : MAV_RESULT_DENIED);
+            if (!ok) {
+                say(n, MAV_SEVERITY_WARNING, why.s);
+            }
+            return;
+        }
+    }
+    ack(n, c, MAV_RESULT_DENIED);
+}
+
+void qz_node_command(QzNode *n, const QzCommand *c, uint64_t time_us)
+{
+    switch (c->command) {
+    case MAV_CMD_COMPONENT_ARM_DISARM: arm_disarm(n, c, time_us); break;
+    case MAV_CMD_DO_FLIGHTTERMINATION:
+        if (c->param[0] > 0.5f) {
+            qz_node_kill(n, "Kill: flight termination");
+        }
+        ack(n, c, MAV_RESULT_ACCEPTED);
+        break;
+    case MAV_CMD_DO_MOTOR_TEST: motor_test(n, c, time_us); break;
+    case MAV_CMD_PREFLIGHT_CALIBRATION: calibration(n, c, time_us); break;
+    case MAV_CMD_REQUEST_MESSAGE: request_message(n, c, c->param[0]); break;
+    case MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: request_message(n, c, (float)MAVLINK_MSG_ID_AUTOPILOT_VERSION); break;
+    case MAV_CMD_SET_MESSAGE_INTERVAL: message_interval(n, c); break;
+    default: ack(n, c, MAV_RESULT_UNSUPPORTED); break;
+    }
+}

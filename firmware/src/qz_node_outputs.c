@@ -1,0 +1,153 @@
+/*
+ * What follows the vehicle tick: the motor test's pulse, the gyro calibration's still windows,
+ * and the ACK of an arm request (sent once qz_step has tried it).
+ */
+#include "qz_node_priv.h"
+
+#include <math.h>
+
+/* A still window of this long (and at least this many samples), tried at most this many times.
+ * Still: per axis, the standard deviation of the calibrated rate below EST_REST_GYR and of the
+ * specific force below EST_REST_ACC, no saturated sample, and the mean rate below kMaxMeanRate
+ * (a turning rate table is steady but not at rest). */
+static const float kWindowS = 2.0f;
+static const uint32_t kMinSamples = 10u;
+static const uint8_t kAttempts = 3u;
+static const float kMaxMeanRate = 0.35f; /* rad/s, 20 deg/s: a bias beyond it is a broken gyro */
+
+void qz_node_calibration_window(QzGyroCalibration *g, uint64_t time_us)
+{
+    g->attempt++;
+    g->window_start_us = time_us;
+    g->samples = 0u;
+    for (int i = 0; i < 3; i++) {
+        g->sum_reading[i] = 0.0f;
+        g->rate_ref[i] = g->rate_sum[i] = g->rate_sq[i] = 0.0f;
+        g->acc_ref[i] = g->acc_sum[i] = g->acc_sq[i] = 0.0f;
+    }
+}
+
+void qz_node_calibration_finish(QzNode *n, uint8_t result)
+{
+    n->calibrate_gyro_pending = false;
+    qz_node_ack(n, MAV_CMD_PREFLIGHT_CALIBRATION, result, 100u, n->gyro_cal.requester_system,
+                n->gyro_cal.requester_component);
+}
+
+static void add(float *ref, float *sum, float *sq, float x, bool first)
+{
+    if (first) {
+        *ref = x;
+    }
+    float d = x - *ref;
+    *sum += d;
+    *sq += d * d;
+}
+
+/* Standard deviation from the shifted sums (population form; the window has >= 10 samples). */
+static float spread(float sum, float sq, float n)
+{
+    float mean = sum / n;
+    float var = sq / n - mean * mean;
+    return var > 0.0f ? sqrtf(var) : 0.0f;
+}
+
+static bool window_still(const QzNode *n, const QzGyroCalibration *g)
+{
+    const QzAhrsSettings *a = &n->vehicle.settings.ahrs;
+    float k = (float)g->samples;
+    for (int i = 0; i < 3; i++) {
+        float mean_rate = g->rate_ref[i] + g->rate_sum[i] / k;
+        if (spread(g->rate_sum[i], g->rate_sq[i], k) > a->rest_gyr_rad_s ||
+            spread(g->acc_sum[i], g->acc_sq[i], k) > a->rest_acc_mps2 || fabsf(mean_rate) > kMaxMeanRate) {
+            return false;
+        }
+    }
+    return true;
+}
+
+/* The window's mean reading is the bias: with it, the calibrated rate at rest is zero. */
+static void store_bias(QzNode *n, const QzGyroCalibration *g)
+{
+    int b0 = qz_params_find("CAL_GYRO_B0");
+    QzText t;
+    qz_text_init(&t);
+    qz_text_str(&t, "Gyro calibration done: bias");
+    for (int i = 0; i < 3 && b0 >= 0; i++) {
+        float bias = g->sum_reading[i] / (float)g->samples;
+        QzText why;
+        /* Saved with the last axis, so a failure on one axis leaves the store as it was. */
+        if (qz_node_param_change(n, (size_t)(b0 + i), bias, i == 2, &why) != QZ_OK) {
+            qz_node_calibration_finish(n, MAV_RESULT_FAILED);
+            qz_link_text(qz_node_link(n), MAV_SEVERITY_WARNING, why.s);
+            return;
+        }
+        qz_text_str(&t, " ");
+        qz_text_fixed(&t, bias, 3);
+    }
+    qz_node_calibration_finish(n, MAV_RESULT_ACCEPTED);
+    qz_link_text(qz_node_link(n), MAV_SEVERITY_INFO, t.s);
+}
+
+static void calibration_tick(QzNode *n, uint64_t time_us, const QzVehicleOutputs *vo)
+{
+    QzGyroCalibration *g = &n->gyro_cal;
+    bool moving = vo->gyro.saturated != 0u || vo->acc.saturated != 0u;
+    if (!moving) {
+        const float rate[3] = {vo->gyro.rate.x, vo->gyro.rate.y, vo->gyro.rate.z};
+        const float acc[3] = {vo->acc.rate.x, vo->acc.rate.y, vo->acc.rate.z};
+        const float reading[3] = {vo->gyro.reading.x, vo->gyro.reading.y, vo->gyro.reading.z};
+        for (int i = 0; i < 3; i++) {
+            add(&g->rate_ref[i], &g->rate_sum[i], &g->rate_sq[i], rate[i], g->samples == 0u);
+            add(&g->acc_ref[i], &g->acc_sum[i], &g->acc_sq[i], acc[i], g->samples == 0u);
+            g->sum_reading[i] += reading[i];
+        }
+        g->samples++;
+        if ((float)(time_us - g->window_start_us) * 1e-6f < kWindowS || g->samples < kMinSamples) {
+            return;
+        }
+        if (window_still(n, g)) {
+            store_bias(n, g);
+            return;
+        }
+    }
+    if (g->attempt >= kAttempts) {
+        qz_node_calibration_finish(n, MAV_RESULT_FAILED);
+        qz_link_text(qz_node_link(n), MAV_SEVERITY_WARNING, "Gyro calibration failed: the vehicle moved");
+        return;
+    }
+    QzText t;
+    qz_text_init(&t);
+    qz_text_str(&t, "Gyro calibration: moving, try ");
+    qz_text_int(&t, g->attempt + 1);
+    qz_text_str(&t, " of ");
+    qz_text_int(&t, kAttempts);
+    qz_link_text(qz_node_link(n), MAV_SEVERITY_INFO, t.s);
+    qz_node_calibration_window(g, time_us);
+}
+
+void qz_node_after_step(QzNode *n, uint64_t time_us, QzVehicleOutputs *vo)
+{
+    if (n->motor_test_until_us != 0u) {
+        if (time_us >= n->motor_test_until_us || vo->armed ||
+            qz_vehicle_motor_test(&n->vehicle, n->motor_test_motor, n->motor_test_throttle, vo) != QZ_OK) {
+            n->motor_test_until_us = 0u;
+            qz_link_text(qz_node_link(n), MAV_SEVERITY_INFO, "Motor test done");
+        }
+    }
+    if (n->calibrate_gyro_pending) {
+        if (vo->armed) {
+            qz_node_calibration_finish(n, MAV_RESULT_FAILED);
+        } else {
+            calibration_tick(n, time_us, vo);
+        }
+    }
+    if (n->arm_ack_pending) {
+        n->arm_ack_pending = false;
+        qz_node_ack(n, MAV_CMD_COMPONENT_ARM_DISARM, vo->armed ? MAV_RESULT_ACCEPTED : MAV_RESULT_DENIED,
+                    0u, n->arm_ack_system, n->arm_ack_component);
+        if (!vo->armed) {
+            qz_link_text(qz_node_link(n), MAV_SEVERITY_WARNING, "Arm refused: throttle not low");
+        }
+    }
+}

@@ -1,0 +1,174 @@
+/*
+ * Received messages, one at a time in arrival order (see docs/link.md for the list).
+ *
+ * Signing policy: with a key set, an unsigned message that would change state (a command, a
+ * parameter set, manual control) is rejected and counted; read-only requests (parameter reads,
+ * the mission count, FTP) are answered either way. An unsigned ground heartbeat is not rejected
+ * but does not keep the link alive either, so it cannot hold off the failsafe.
+ */
+#include "qz_node_priv.h"
+
+#include <string.h>
+
+/* MAVLink FTP payload header offsets (mavlink.io services/ftp). */
+enum { FTP_SEQ = 0, FTP_SESSION = 2, FTP_OPCODE = 3, FTP_SIZE = 4, FTP_REQ_OPCODE = 5, FTP_DATA = 12 };
+
+static bool for_us(const QzNode *n, uint8_t target_system, uint8_t target_component)
+{
+    uint8_t self = qz_link_cstate(&n->link)->system_id;
+    return (target_system == 0u || target_system == self) &&
+           (target_component == MAV_COMP_ID_ALL || target_component == QZ_COMPONENT_ID);
+}
+
+/* Counted always; said at most every 5 s, so a flood of them cannot flood the downlink. */
+void qz_node_reject_unsigned(QzNode *n, const char *what, uint64_t time_us)
+{
+    QzLinkState *l = qz_node_link(n);
+    l->stats.rx_rejected_unsigned++;
+    if (l->unsigned_noticed && time_us - l->unsigned_notice_us < 5000000u) {
+        return;
+    }
+    l->unsigned_noticed = true;
+    l->unsigned_notice_us = time_us;
+    QzText t;
+    qz_text_init(&t);
+    qz_text_str(&t, "Rejected unsigned ");
+    qz_text_str(&t, what);
+    qz_text_str(&t, " (signing is on)");
+    qz_link_text(l, MAV_SEVERITY_WARNING, t.s);
+}
+
+static float axis(int16_t v, float lo)
+{
+    if (v == INT16_MAX) { /* "this axis is invalid" */
+        return 0.0f;
+    }
+    float x = (float)v * 1e-3f;
+    return x < lo ? lo : (x > 1.0f ? 1.0f : x);
+}
+
+static void manual_control(QzNode *n, const mavlink_message_t *msg, bool auth, uint64_t time_us)
+{
+    mavlink_manual_control_t mc;
+    mavlink_msg_manual_control_decode(msg, &mc);
+    if (!for_us(n, mc.target, MAV_COMP_ID_ALL)) {
+        return;
+    }
+    if (!auth) {
+        qz_node_reject_unsigned(n, "MANUAL_CONTROL", time_us);
+        return;
+    }
+    n->last_ground_us = time_us;
+    n->has_ground = true;
+    /* z is the paper's speed command: 0..1000 -> throttle 0..1 to all motors. */
+    if (mc.z != INT16_MAX) {
+        n->throttle = axis(mc.z, 0.0f);
+    }
+    n->stick_x = axis(mc.x, -1.0f);
+    n->stick_y = axis(mc.y, -1.0f);
+    n->stick_r = axis(mc.r, -1.0f);
+}
+
+static void command(QzNode *n, const mavlink_message_t *msg, bool auth, uint64_t time_us)
+{
+    QzCommand c;
+    uint8_t ts, tc;
+    if (msg->msgid == MAVLINK_MSG_ID_COMMAND_LONG) {
+        mavlink_command_long_t m;
+        mavlink_msg_command_long_decode(msg, &m);
+        c = (QzCommand){m.command, {m.param1, m.param2, m.param3, m.param4, m.param5, m.param6, m.param7},
+                        msg->sysid, msg->compid};
+        ts = m.target_system;
+        tc = m.target_component;
+    } else {
+        mavlink_command_int_t m;
+        mavlink_msg_command_int_decode(msg, &m);
+        c = (QzCommand){m.command, {m.param1, m.param2, m.param3, m.param4, (float)m.x, (float)m.y, m.z},
+                        msg->sysid, msg->compid};
+        ts = m.target_system;
+        tc = m.target_component;
+    }
+    if (!for_us(n, ts, tc)) {
+        return;
+    }
+    if (!auth) {
+        qz_node_reject_unsigned(n, "command", time_us);
+        qz_node_ack(n, c.command, MAV_RESULT_DENIED, 0u, c.source_system, c.source_component);
+        return;
+    }
+    qz_node_command(n, &c, time_us);
+}
+
+static void mission_request_list(QzNode *n, const mavlink_message_t *msg)
+{
+    mavlink_mission_request_list_t m;
+    mavlink_msg_mission_request_list_decode(msg, &m);
+    if (!for_us(n, m.target_system, m.target_component)) {
+        return;
+    }
+    QzReply r = qz_reply_to(msg, QZ_REPLY_MISSION_COUNT);
+    r.a = m.mission_type;
+    qz_link_reply(qz_node_link(n), &r);
+}
+
+/* Every FTP request gets a NAK, so a ground station that tries FTP first (MAVProxy's parameter
+ * download) falls back to the parameter protocol at once instead of timing out. */
+static void ftp(QzNode *n, const mavlink_message_t *msg)
+{
+    mavlink_file_transfer_protocol_t m;
+    mavlink_msg_file_transfer_protocol_decode(msg, &m);
+    if (m.target_network != 0u || !for_us(n, m.target_system, m.target_component)) {
+        return;
+    }
+    uint8_t opcode = m.payload[FTP_OPCODE];
+    if (opcode == MAV_FTP_OPCODE_ACK || opcode == MAV_FTP_OPCODE_NAK) {
+        return; /* never answer an answer */
+    }
+    QzReply r = qz_reply_to(msg, QZ_REPLY_FTP_NAK);
+    r.c = (uint16_t)(m.payload[FTP_SEQ] | (m.payload[FTP_SEQ + 1] << 8));
+    r.b = m.payload[FTP_SESSION];
+    r.d = opcode;
+    r.a = (opcode == MAV_FTP_OPCODE_OPENFILERO || opcode == MAV_FTP_OPCODE_LISTDIRECTORY)
+              ? MAV_FTP_ERR_FILENOTFOUND
+              : MAV_FTP_ERR_UNKNOWNCOMMAND;
+    qz_link_reply(qz_node_link(n), &r);
+}
+
+void qz_node_handle(QzNode *n, const mavlink_message_t *msg, bool auth, uint64_t time_us)
+{
+    if (msg->sysid == qz_link_cstate(&n->link)->system_id) {
+        return; /* our own frames, echoed back by a loop in the network */
+    }
+    switch (msg->msgid) {
+    case MAVLINK_MSG_ID_HEARTBEAT:
+        if (auth && mavlink_msg_heartbeat_get_type(msg) == MAV_TYPE_GCS) {
+            n->last_ground_us = time_us;
+            n->has_ground = true;
+        }
+        break;
+    case MAVLINK_MSG_ID_MANUAL_CONTROL:
+        manual_control(n, msg, auth, time_us);
+        break;
+    case MAVLINK_MSG_ID_COMMAND_LONG:
+    case MAVLINK_MSG_ID_COMMAND_INT:
+        command(n, msg, auth, time_us);
+        break;
+    case MAVLINK_MSG_ID_PARAM_REQUEST_LIST:
+        qz_node_param_request_list(n, msg);
+        break;
+    case MAVLINK_MSG_ID_PARAM_REQUEST_READ:
+        qz_node_param_request_read(n, msg);
+        break;
+    case MAVLINK_MSG_ID_PARAM_SET:
+        qz_node_param_set(n, msg, auth, time_us);
+        break;
+    case MAVLINK_MSG_ID_MISSION_REQUEST_LIST:
+        mission_request_list(n, msg);
+        break;
+    case MAVLINK_MSG_ID_FILE_TRANSFER_PROTOCOL:
+        ftp(n, msg);
+        break;
+    default:
+        break;
+    }
+}

@@ -1,0 +1,133 @@
+/*
+ * Everything the node sends, in priority order within the tick's tx room: the HEARTBEAT when
+ * due, the queued replies (ACKs, PARAM_VALUEs, requested messages), the STATUSTEXTs, the
+ * parameter list being streamed, then the telemetry streams at their SR_* rates. A frame that
+ * does not fit waits for the next tick; the schedule runs on tick time, not tick counts.
+ */
+#include "qz_node_priv.h"
+
+#include <string.h>
+
+static bool param_value(QzTxContext *c, size_t index)
+{
+    QzParamInfo info;
+    if (qz_params_info(index, &info) != QZ_OK) {
+        return true;
+    }
+    if (!qz_link_room(c->l, c->tx, MAVLINK_MSG_ID_PARAM_VALUE_LEN)) {
+        return false;
+    }
+    char id[MAVLINK_MSG_PARAM_VALUE_FIELD_PARAM_ID_LEN] = {0}; /* the packer reads all 16 */
+    strncpy(id, info.name, sizeof id);
+    /* INT32 values are sent C-cast (the float holds the integer), as AUTOPILOT_VERSION says. */
+    uint8_t type = info.type == QZ_PARAM_INT32 ? MAV_PARAM_TYPE_INT32 : MAV_PARAM_TYPE_REAL32;
+    mavlink_msg_param_value_pack_status(c->l->system_id, QZ_COMPONENT_ID, &c->l->tx_status, &c->l->tx_msg,
+                                        id, c->n->params.value[index], type, (uint16_t)qz_params_count(),
+                                        (uint16_t)index);
+    qz_link_emit(c->l, c->tx);
+    return true;
+}
+
+static bool reply(QzTxContext *c, const QzReply *r)
+{
+    QzLinkState *l = c->l;
+    uint8_t payload[MAVLINK_MSG_FILE_TRANSFER_PROTOCOL_FIELD_PAYLOAD_LEN] = {0};
+    switch (r->kind) {
+    case QZ_REPLY_PARAM_VALUE: return param_value(c, r->c);
+    case QZ_REPLY_MESSAGE: return qz_node_send_by_id(c, r->c);
+    case QZ_REPLY_ACK:
+        if (!qz_link_room(l, c->tx, MAVLINK_MSG_ID_COMMAND_ACK_LEN)) {
+            return false;
+        }
+        mavlink_msg_command_ack_pack_status(l->system_id, QZ_COMPONENT_ID, &l->tx_status, &l->tx_msg, r->c, r->a,
+                                            r->b, 0, r->target_system, r->target_component);
+        break;
+    case QZ_REPLY_MISSION_COUNT:
+        if (!qz_link_room(l, c->tx, MAVLINK_MSG_ID_MISSION_COUNT_LEN)) {
+            return false;
+        }
+        mavlink_msg_mission_count_pack_status(l->system_id, QZ_COMPONENT_ID, &l->tx_status, &l->tx_msg,
+                                              r->target_system, r->target_component, 0u, r->a);
+        break;
+    case QZ_REPLY_FTP_NAK:
+        if (!qz_link_room(l, c->tx, MAVLINK_MSG_ID_FILE_TRANSFER_PROTOCOL_LEN)) {
+            return false;
+        }
+        payload[0] = (uint8_t)((r->c + 1u) & 0xFFu); /* seq: the request's + 1 */
+        payload[1] = (uint8_t)(((r->c + 1u) >> 8) & 0xFFu);
+        payload[2] = r->b;
+        payload[3] = MAV_FTP_OPCODE_NAK;
+        payload[4] = 1u; /* size: the error code */
+        payload[5] = r->d;
+        payload[12] = r->a;
+        mavlink_msg_file_transfer_protocol_pack_status(l->system_id, QZ_COMPONENT_ID, &l->tx_status, &l->tx_msg,
+                                                       0u, r->target_system, r->target_component, payload);
+        break;
+    default: return true;
+    }
+    qz_link_emit(l, c->tx);
+    return true;
+}
+
+/* Due streams are sent once; a stream that fell behind restarts its period rather than bursting. */
+static bool stream(QzTxContext *c, int s)
+{
+    uint64_t now = c->in->time_us;
+    float hz = c->n->link_settings.rate_hz[s];
+    if (!(hz > 0.0f)) {
+        c->l->next_due_us[s] = now;
+        return true;
+    }
+    if (now < c->l->next_due_us[s]) {
+        return true;
+    }
+    if (!qz_node_send_row(c, (size_t)s)) {
+        return false;
+    }
+    uint64_t period = (uint64_t)(1e6f / hz);
+    c->l->next_due_us[s] += period;
+    if (c->l->next_due_us[s] <= now) {
+        c->l->next_due_us[s] = now + period;
+    }
+    return true;
+}
+
+void qz_node_transmit(QzNode *n, const QzNodeInputs *in, const QzNodeOutputs *out, QzTx *tx)
+{
+    QzTxContext c = {n, qz_node_link(n), in, out, tx};
+    QzLinkState *l = c.l;
+    if (!l->schedule_set) {
+        for (int s = 0; s < QZ_STREAM_COUNT; s++) {
+            l->next_due_us[s] = in->time_us;
+        }
+        l->schedule_set = true;
+    }
+    /* An arm or disarm is announced at once, ahead of the STATUSTEXT that says why. */
+    if (out->vehicle.armed != l->hb_armed) {
+        l->next_due_us[QZ_STREAM_HEARTBEAT] = in->time_us;
+    }
+    if (l->next_due_us[QZ_STREAM_HEARTBEAT] <= in->time_us && stream(&c, QZ_STREAM_HEARTBEAT)) {
+        l->hb_armed = out->vehicle.armed;
+    }
+    while (l->reply_count > 0u && reply(&c, &l->reply[l->reply_head])) {
+        l->reply_head = (uint8_t)((l->reply_head + 1u) % QZ_REPLY_QUEUE);
+        l->reply_count--;
+    }
+    while (l->text_count > 0u && qz_link_room(l, tx, MAVLINK_MSG_ID_STATUSTEXT_LEN)) {
+        const QzTextReply *t = &l->text[l->text_head];
+        mavlink_msg_statustext_pack_status(l->system_id, QZ_COMPONENT_ID, &l->tx_status, &l->tx_msg,
+                                           t->severity, t->text, 0u, 0u);
+        qz_link_emit(l, tx);
+        l->text_head = (uint8_t)((l->text_head + 1u) % QZ_TEXT_QUEUE);
+        l->text_count--;
+    }
+    while (l->param_list_next >= 0 && param_value(&c, (size_t)l->param_list_next)) {
+        l->param_list_next++;
+        if ((size_t)l->param_list_next >= qz_params_count()) {
+            l->param_list_next = -1;
+        }
+    }
+    for (int s = QZ_STREAM_HEARTBEAT + 1; s < QZ_STREAM_COUNT; s++) {
+        stream(&c, s);
+    }
+}

@@ -1,0 +1,286 @@
+/*
+ * The parameter table (see qz_params.h, docs/parameters.md).
+ *
+ * Each entry says where its value lives (an offset into QzVehicleSettings or QzLinkSettings and
+ * the C type there), so the table has no default column: defaults are read out of
+ * qz_vehicle_default_settings() and qz_link_default_settings(), and the modules' own defaults
+ * stay the one source of truth.
+ */
+#include "quetzal/qz_params.h"
+
+#include "quetzal/qz_link.h"
+
+#include <math.h>
+#include <stddef.h>
+#include <string.h>
+
+typedef enum { TO_VEHICLE = 0, TO_LINK = 1 } Target;
+typedef enum { CT_FLOAT = 0, CT_UINT = 1, CT_ENUM = 2, CT_BOOL = 3 } CType;
+
+typedef struct {
+    const char *name;
+    const char *path;
+    const char *unit;
+    float min_value;
+    float max_value;
+    uint8_t target;   /* Target */
+    uint8_t ctype;    /* CType */
+    uint8_t size;     /* bytes of the field (enums are 1 byte on arm-none-eabi) */
+    uint16_t offset;  /* into QzVehicleSettings or QzLinkSettings */
+} Entry;
+
+#define FIELD_SIZE(type, field) ((uint8_t)sizeof(((type *)0)->field))
+#define VF(name, field, unit, lo, hi) \
+    {name, #field, unit, lo, hi, TO_VEHICLE, CT_FLOAT, FIELD_SIZE(QzVehicleSettings, field), \
+     (uint16_t)offsetof(QzVehicleSettings, field)}
+#define VI(name, field, ct, lo, hi) \
+    {name, #field, "", lo, hi, TO_VEHICLE, ct, FIELD_SIZE(QzVehicleSettings, field), \
+     (uint16_t)offsetof(QzVehicleSettings, field)}
+#define LF(name, field, unit, lo, hi) \
+    {name, "link." #field, unit, lo, hi, TO_LINK, CT_FLOAT, FIELD_SIZE(QzLinkSettings, field), \
+     (uint16_t)offsetof(QzLinkSettings, field)}
+#define LI(name, field, ct, lo, hi) \
+    {name, "link." #field, "", lo, hi, TO_LINK, ct, FIELD_SIZE(QzLinkSettings, field), \
+     (uint16_t)offsetof(QzLinkSettings, field)}
+
+/* The analog front end of one sensor (qz_gyro): calibration matrix and bias, zero-rate output,
+ * sensitivity, ADC reference and full scale, reading unit. */
+#define SENSOR(P, s, bias_unit, sens_unit)                                                        \
+    VF(P "M00", s.cal_matrix[0][0], "", -10.0f, 10.0f), VF(P "M01", s.cal_matrix[0][1], "", -10.0f, 10.0f), \
+    VF(P "M02", s.cal_matrix[0][2], "", -10.0f, 10.0f), VF(P "M10", s.cal_matrix[1][0], "", -10.0f, 10.0f), \
+    VF(P "M11", s.cal_matrix[1][1], "", -10.0f, 10.0f), VF(P "M12", s.cal_matrix[1][2], "", -10.0f, 10.0f), \
+    VF(P "M20", s.cal_matrix[2][0], "", -10.0f, 10.0f), VF(P "M21", s.cal_matrix[2][1], "", -10.0f, 10.0f), \
+    VF(P "M22", s.cal_matrix[2][2], "", -10.0f, 10.0f),                                            \
+    VF(P "B0", s.cal_bias[0], bias_unit, -1000.0f, 1000.0f),                                       \
+    VF(P "B1", s.cal_bias[1], bias_unit, -1000.0f, 1000.0f),                                       \
+    VF(P "B2", s.cal_bias[2], bias_unit, -1000.0f, 1000.0f),                                       \
+    VF(P "Z0", s.zero_rate_v[0], "V", 0.0f, 10.0f), VF(P "Z1", s.zero_rate_v[1], "V", 0.0f, 10.0f), \
+    VF(P "Z2", s.zero_rate_v[2], "V", 0.0f, 10.0f),                                                \
+    VF(P "S0", s.sensitivity_v_per_unit[0], sens_unit, 1e-6f, 1.0f),                               \
+    VF(P "S1", s.sensitivity_v_per_unit[1], sens_unit, 1e-6f, 1.0f),                               \
+    VF(P "S2", s.sensitivity_v_per_unit[2], sens_unit, 1e-6f, 1.0f),                               \
+    VF(P "VREF", s.adc_vref_v, "V", 0.5f, 50.0f),                                                  \
+    VI(P "FS", s.adc_full_scale, CT_UINT, 3.0f, 65535.0f),                                         \
+    VF(P "UNIT", s.reading_unit_rad_s, "", 1e-6f, 100.0f)
+
+static const Entry kTable[] = {
+    /* The rate gyros (cal_matrix in rad/s per reading unit, readings in deg/s by default). */
+    SENSOR("CAL_GYRO_", gyro, "deg/s", "V/(deg/s)"),
+    /* The accelerometers (readings and rates in m/s^2). */
+    SENSOR("CAL_ACC_", acc, "m/s^2", "V/(m/s^2)"),
+    /* ESC PWM (Table 2's per-motor limits). */
+    VF("ESC_RATE", esc.rate_hz, "Hz", 1.0f, 500.0f),
+    VF("ESC_STOP_DUTY", esc.stop_duty_pct, "%", 0.1f, 90.0f),
+    VF("ESC_MIN_DUTY1", esc.min_duty_pct[0], "%", 0.1f, 90.0f),
+    VF("ESC_MIN_DUTY2", esc.min_duty_pct[1], "%", 0.1f, 90.0f),
+    VF("ESC_MIN_DUTY3", esc.min_duty_pct[2], "%", 0.1f, 90.0f),
+    VF("ESC_MIN_DUTY4", esc.min_duty_pct[3], "%", 0.1f, 90.0f),
+    VF("ESC_MAX_DUTY1", esc.max_duty_pct[0], "%", 0.1f, 90.0f),
+    VF("ESC_MAX_DUTY2", esc.max_duty_pct[1], "%", 0.1f, 90.0f),
+    VF("ESC_MAX_DUTY3", esc.max_duty_pct[2], "%", 0.1f, 90.0f),
+    VF("ESC_MAX_DUTY4", esc.max_duty_pct[3], "%", 0.1f, 90.0f),
+    /* The estimator (qz_ahrs) and the paper's integrator. */
+    VI("EST_TYPE", estimator, CT_ENUM, 0.0f, 1.0f),
+    VF("EST_TAU_ACC", ahrs.tau_acc_s, "s", 0.01f, 100.0f),
+    VF("EST_BIAS_TAU_R", ahrs.bias_tau_rest_s, "s", 0.01f, 1000.0f),
+    VF("EST_BIAS_TAU_M", ahrs.bias_tau_motion_s, "s", 0.0f, 100000.0f),
+    VF("EST_BIAS_MAX", ahrs.bias_max_rad_s, "rad/s", 0.0f, 1.0f),
+    VF("EST_REST_GYR", ahrs.rest_gyr_rad_s, "rad/s", 1e-4f, 1.0f),
+    VF("EST_REST_ACC", ahrs.rest_acc_mps2, "m/s^2", 1e-3f, 10.0f),
+    VF("EST_REST_TIME", ahrs.rest_time_s, "s", 0.0f, 60.0f),
+    VF("EST_REST_TAU", ahrs.rest_filter_tau_s, "s", 0.01f, 10.0f),
+    VF("EST_ACC_RANGE", ahrs.acc_range_mps2, "m/s^2", 1.0f, 1000.0f),
+    VF("EST_GYR_RANGE", ahrs.gyro_range_rad_s, "rad/s", 0.1f, 100.0f),
+    VF("EST_GRAVITY", ahrs.gravity_mps2, "m/s^2", 9.7f, 9.9f),
+    VF("EST_LATENCY", ahrs.latency_s, "s", 0.0f, 0.1f),
+    VF("EST_RK4_STEP", attitude.step_s, "s", 1e-4f, 10.0f),
+    VI("EST_RK4_RATES", attitude.rates, CT_ENUM, 0.0f, 1.0f),
+    VF("EST_RK4_MAX_DT", attitude.max_dt_s, "s", 1e-3f, 100.0f),
+    VF("IMU_RATE", imu_rate_hz, "Hz", 1.0f, 10000.0f),
+    /* The mixer ("+" or "X", arm, kM/kF, full thrust per rotor, air mode). */
+    VI("MIX_FRAME", mixer.frame, CT_ENUM, 0.0f, 1.0f),
+    VF("MIX_ARM_LEN", mixer.arm_length_m, "m", 0.01f, 5.0f),
+    VF("MIX_YAW_K", mixer.torque_to_thrust_m, "m", 1e-5f, 1.0f),
+    VF("MIX_MAX_THRUST", mixer.max_thrust_n, "N", 0.01f, 1000.0f),
+    VI("MIX_AIRMODE", mixer.allow_collective_raise, CT_BOOL, 0.0f, 1.0f),
+    VF("ARM_MAX_THR", arm_max_throttle, "", 0.0f, 1.0f),
+    /* Link-loss failsafe, motor test caps, telemetry rates. */
+    LF("FS_LINK_TIMEOUT", failsafe_timeout_s, "s", 0.1f, 60.0f),
+    LI("FS_LINK_ACTION", failsafe_action, CT_UINT, 0.0f, 1.0f),
+    LF("MOT_TEST_MAX_THR", motor_test_max_throttle, "", 0.0f, 1.0f),
+    LF("MOT_TEST_MAX_S", motor_test_max_s, "s", 0.1f, 60.0f),
+    LF("SR_HEARTBEAT", rate_hz[0], "Hz", 0.2f, 10.0f),
+    LF("SR_SYS_STATUS", rate_hz[1], "Hz", 0.0f, 50.0f),
+    LF("SR_ATTITUDE", rate_hz[2], "Hz", 0.0f, 50.0f),
+    LF("SR_ATTITUDE_Q", rate_hz[3], "Hz", 0.0f, 50.0f),
+    LF("SR_SCALED_IMU", rate_hz[4], "Hz", 0.0f, 50.0f),
+    LF("SR_RAW_IMU", rate_hz[5], "Hz", 0.0f, 50.0f),
+    LF("SR_SERVO_OUT", rate_hz[6], "Hz", 0.0f, 50.0f),
+    LF("SR_BATTERY", rate_hz[7], "Hz", 0.0f, 50.0f),
+};
+
+enum { kCount = sizeof kTable / sizeof kTable[0] };
+/* The SR_* rows index rate_hz with literals (their paths are the JSON keys); keep them in step. */
+_Static_assert(QZ_STREAM_HEARTBEAT == 0 && QZ_STREAM_SYS_STATUS == 1 && QZ_STREAM_ATTITUDE == 2 &&
+                   QZ_STREAM_ATTITUDE_QUATERNION == 3 && QZ_STREAM_SCALED_IMU == 4 &&
+                   QZ_STREAM_RAW_IMU == 5 && QZ_STREAM_SERVO_OUTPUT_RAW == 6 &&
+                   QZ_STREAM_BATTERY_STATUS == 7 && QZ_STREAM_COUNT == 8,
+               "the SR_* parameter rows no longer match QzTelemetryStream");
+_Static_assert(kCount <= QZ_PARAMS_MAX, "the parameter table outgrew QZ_PARAMS_MAX");
+_Static_assert(QZ_STREAM_COUNT <= sizeof(((QzLinkSettings *)0)->rate_hz) / sizeof(float),
+               "QzLinkSettings.rate_hz has no room for every telemetry stream");
+
+QzLinkSettings qz_link_default_settings(void)
+{
+    QzLinkSettings s;
+    memset(&s, 0, sizeof s);
+    s.failsafe_timeout_s = 0.5f;
+    s.failsafe_action = 0u; /* QZ_FAILSAFE_DISARM */
+    s.motor_test_max_throttle = 0.2f;
+    s.motor_test_max_s = 5.0f;
+    s.rate_hz[QZ_STREAM_HEARTBEAT] = 1.0f;
+    s.rate_hz[QZ_STREAM_SYS_STATUS] = 1.0f;
+    s.rate_hz[QZ_STREAM_ATTITUDE] = 10.0f;
+    s.rate_hz[QZ_STREAM_ATTITUDE_QUATERNION] = 5.0f;
+    s.rate_hz[QZ_STREAM_SCALED_IMU] = 5.0f;
+    s.rate_hz[QZ_STREAM_RAW_IMU] = 2.0f;
+    s.rate_hz[QZ_STREAM_SERVO_OUTPUT_RAW] = 5.0f;
+    s.rate_hz[QZ_STREAM_BATTERY_STATUS] = 1.0f;
+    return s;
+}
+
+size_t qz_params_count(void) { return kCount; }
+
+static void *field(const Entry *e, QzVehicleSettings *v, QzLinkSettings *l)
+{
+    return e->target == TO_LINK ? (void *)((uint8_t *)l + e->offset) : (void *)((uint8_t *)v + e->offset);
+}
+
+/* Unsigned fields of 1, 2 or 4 bytes, through memcpy: enums have the platform's size. */
+static uint32_t read_uint(const void *p, uint8_t size)
+{
+    uint8_t u8;
+    uint16_t u16;
+    uint32_t u32;
+    switch (size) {
+    case 1: memcpy(&u8, p, 1); return u8;
+    case 2: memcpy(&u16, p, 2); return u16;
+    default: memcpy(&u32, p, 4); return u32;
+    }
+}
+
+static void write_uint(void *p, uint8_t size, uint32_t value)
+{
+    uint8_t u8 = (uint8_t)value;
+    uint16_t u16 = (uint16_t)value;
+    switch (size) {
+    case 1: memcpy(p, &u8, 1); break;
+    case 2: memcpy(p, &u16, 2); break;
+    default: memcpy(p, &value, 4); break;
+    }
+}
+
+static float read_value(const Entry *e, QzVehicleSettings *v, QzLinkSettings *l)
+{
+    const void *p = field(e, v, l);
+    if (e->ctype == CT_FLOAT) {
+        float f;
+        memcpy(&f, p, sizeof f);
+        return f;
+    }
+    if (e->ctype == CT_BOOL) {
+        bool b;
+        memcpy(&b, p, sizeof b);
+        return b ? 1.0f : 0.0f;
+    }
+    return (float)read_uint(p, e->size);
+}
+
+QzStatus qz_params_info(size_t index, QzParamInfo *info)
+{
+    if (index >= kCount || info == NULL) {
+        return QZ_ERR_ARG;
+    }
+    const Entry *e = &kTable[index];
+    QzVehicleSettings v = qz_vehicle_default_settings();
+    QzLinkSettings l = qz_link_default_settings();
+    info->name = e->name;
+    info->path = e->path;
+    info->unit = e->unit;
+    info->type = e->ctype == CT_FLOAT ? QZ_PARAM_FLOAT : QZ_PARAM_INT32;
+    info->min_value = e->min_value;
+    info->max_value = e->max_value;
+    info->default_value = read_value(e, &v, &l);
+    return QZ_OK;
+}
+
+int qz_params_find(const char *name)
+{
+    if (name == NULL) {
+        return -1;
+    }
+    for (size_t i = 0; i < kCount; i++) {
+        if (strncmp(kTable[i].name, name, QZ_PARAM_NAME_LEN) == 0) {
+            return (int)i;
+        }
+    }
+    return -1;
+}
+
+void qz_params_defaults(QzParams *params)
+{
+    QzVehicleSettings v = qz_vehicle_default_settings();
+    QzLinkSettings l = qz_link_default_settings();
+    memset(params, 0, sizeof *params);
+    for (size_t i = 0; i < kCount; i++) {
+        params->value[i] = read_value(&kTable[i], &v, &l);
+    }
+}
+
+QzStatus qz_params_set(QzParams *params, size_t index, float value)
+{
+    if (params == NULL || index >= kCount || !isfinite(value) || value < kTable[index].min_value ||
+        value > kTable[index].max_value) {
+        return QZ_ERR_ARG;
+    }
+    /* Integers are held exactly in a float below 2^24, and every integer range here is below it. */
+    if (kTable[index].ctype != CT_FLOAT && value != (float)(int32_t)value) {
+        return QZ_ERR_ARG;
+    }
+    params->value[index] = value;
+    return QZ_OK;
+}
+
+/* The vehicle's own init checks every module's settings together (cross-field limits such as
+ * ESC min < max); the link settings only have per-parameter ranges, checked by qz_params_set. */
+QzStatus qz_params_apply(const QzParams *params, QzVehicleSettings *vehicle, QzLinkSettings *link)
+{
+    if (params == NULL || vehicle == NULL || link == NULL) {
+        return QZ_ERR_ARG;
+    }
+    QzVehicleSettings v = qz_vehicle_default_settings();
+    QzLinkSettings l = qz_link_default_settings();
+    for (size_t i = 0; i < kCount; i++) {
+        const Entry *e = &kTable[i];
+        float x = params->value[i];
+        if (!(x >= e->min_value && x <= e->max_value)) {
+            return QZ_ERR_ARG;
+        }
+        void *p = field(e, &v, &l);
+        if (e->ctype == CT_FLOAT) {
+            memcpy(p, &x, sizeof x);
+        } else if (e->ctype == CT_BOOL) {
+            bool b = x != 0.0f;
+            memcpy(p, &b, sizeof b);
+        } else {
+            write_uint(p, e->size, (uint32_t)x);
+        }
+    }
+    QzVehicle probe;
+    if (qz_vehicle_init(&probe, &v) != QZ_OK) {
+        return QZ_ERR_ARG;
+    }
+    *vehicle = v;
+    *link = l;
+    return QZ_OK;
+}

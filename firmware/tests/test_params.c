@@ -1,0 +1,153 @@
+/* The parameter table: names, ranges, defaults, and the settings it produces. */
+#include <string.h>
+
+#include "qz_test.h"
+#include "quetzal/qz_params.h"
+
+static int find(const char *name) { return qz_params_find(name); }
+
+static void every_name_is_short_unique_and_found_again(void)
+{
+    size_t n = qz_params_count();
+    QZ_CHECK(n > 60 && n <= QZ_PARAMS_MAX);
+    for (size_t i = 0; i < n; i++) {
+        QzParamInfo a;
+        QZ_CHECK(qz_params_info(i, &a) == QZ_OK);
+        QZ_CHECK(strlen(a.name) >= 1 && strlen(a.name) <= QZ_PARAM_NAME_LEN);
+        QZ_CHECK(find(a.name) == (int)i);
+        QZ_CHECK(a.min_value <= a.default_value && a.default_value <= a.max_value);
+        for (size_t j = i + 1; j < n; j++) {
+            QzParamInfo b;
+            qz_params_info(j, &b);
+            QZ_CHECK(strcmp(a.name, b.name) != 0 && strcmp(a.path, b.path) != 0);
+        }
+    }
+    QzParamInfo info;
+    QZ_CHECK(qz_params_info(n, &info) == QZ_ERR_ARG);
+    QZ_CHECK(find("NO_SUCH_PARAM") == -1);
+}
+
+static float default_of(const char *name)
+{
+    QzParamInfo info;
+    qz_params_info((size_t)find(name), &info);
+    return info.default_value;
+}
+
+static void defaults_are_the_papers_values(void)
+{
+    /* Table 2's ESC limits, identity calibration in rad/s per deg/s, the 0.5 s failsafe. */
+    QZ_CHECK_NEAR(default_of("ESC_MIN_DUTY1"), 5.4, 1e-6);
+    QZ_CHECK_NEAR(default_of("ESC_MIN_DUTY3"), 5.5, 1e-6);
+    QZ_CHECK_NEAR(default_of("ESC_MIN_DUTY4"), 6.0, 1e-6);
+    QZ_CHECK_NEAR(default_of("ESC_MAX_DUTY2"), 7.6, 1e-6);
+    QZ_CHECK_NEAR(default_of("ESC_RATE"), 50.0, 0.0);
+    QZ_CHECK_NEAR(default_of("CAL_GYRO_M00"), 3.14159265358979 / 180.0, 1e-9);
+    QZ_CHECK_NEAR(default_of("CAL_GYRO_M01"), 0.0, 0.0);
+    QZ_CHECK_NEAR(default_of("CAL_GYRO_Z1"), 1.35, 1e-6);
+    QZ_CHECK_NEAR(default_of("CAL_ACC_UNIT"), 1.0, 0.0);
+    QZ_CHECK_NEAR(default_of("FS_LINK_TIMEOUT"), 0.5, 0.0);
+    QZ_CHECK_NEAR(default_of("FS_LINK_ACTION"), 0.0, 0.0);
+    QZ_CHECK_NEAR(default_of("SR_HEARTBEAT"), 1.0, 0.0);
+    QZ_CHECK_NEAR(default_of("IMU_RATE"), 10.0, 0.0);
+}
+
+static void paths_are_the_keys_quetzal_params_writes(void)
+{
+    /* python/quetzal/calib/params.py writes these keys under "firmware". */
+    const char *keys[] = {"gyro.cal_matrix[0][1]", "gyro.cal_matrix[2][2]", "gyro.cal_bias[0]",
+                          "gyro.adc_vref_v", "gyro.adc_full_scale", "gyro.zero_rate_v[1]",
+                          "gyro.sensitivity_v_per_unit[2]", "gyro.reading_unit_rad_s",
+                          "esc.min_duty_pct[2]", "esc.max_duty_pct[3]"};
+    for (size_t k = 0; k < sizeof keys / sizeof keys[0]; k++) {
+        bool found = false;
+        for (size_t i = 0; i < qz_params_count(); i++) {
+            QzParamInfo info;
+            qz_params_info(i, &info);
+            found = found || strcmp(info.path, keys[k]) == 0;
+        }
+        if (!found) {
+            printf("  no parameter for %s\n", keys[k]);
+        }
+        QZ_CHECK(found);
+    }
+}
+
+static void default_set_flies_exactly_as_the_default_vehicle(void)
+{
+    QzParams p;
+    qz_params_defaults(&p);
+    QzVehicleSettings got, want = qz_vehicle_default_settings();
+    QzLinkSettings link;
+    QZ_CHECK(qz_params_apply(&p, &got, &link) == QZ_OK);
+    QzVehicle a, b;
+    QZ_CHECK(qz_vehicle_init(&a, &got) == QZ_OK);
+    QZ_CHECK(qz_vehicle_init(&b, &want) == QZ_OK);
+    /* The same inputs through both, armed at a changing throttle: bit-identical outputs. */
+    unsigned seed = 7u;
+    for (int k = 0; k < 200; k++) {
+        QzVehicleInputs in;
+        memset(&in, 0, sizeof in);
+        in.time_us = 100000u * (uint64_t)k;
+        for (int i = 0; i < 3; i++) {
+            in.gyro_counts[i] = (uint16_t)qz_test_uniform(&seed, 380.0f, 460.0f);
+            in.acc_counts[i] = (uint16_t)qz_test_uniform(&seed, 200.0f, 800.0f);
+        }
+        in.arm = true;
+        in.throttle = k < 5 ? 0.0f : qz_test_uniform(&seed, 0.0f, 1.0f);
+        QzVehicleOutputs oa, ob;
+        qz_step(&a, &in, &oa);
+        qz_step(&b, &in, &ob);
+        QZ_CHECK(memcmp(&oa.q, &ob.q, sizeof oa.q) == 0);
+        QZ_CHECK(memcmp(oa.esc.pulse_us, ob.esc.pulse_us, sizeof oa.esc.pulse_us) == 0);
+        QZ_CHECK(oa.armed == ob.armed && oa.flags == ob.flags);
+    }
+    QZ_CHECK_NEAR(link.failsafe_timeout_s, 0.5, 0.0);
+    QZ_CHECK(got.estimator == want.estimator && got.mixer.frame == want.mixer.frame);
+    QZ_CHECK(got.gyro.adc_full_scale == 1023 && got.mixer.allow_collective_raise == false);
+}
+
+static void set_checks_range_type_and_finiteness(void)
+{
+    QzParams p;
+    qz_params_defaults(&p);
+    size_t esc = (size_t)find("ESC_MAX_DUTY1"), frame = (size_t)find("MIX_FRAME");
+    QZ_CHECK(qz_params_set(&p, esc, 8.0f) == QZ_OK);
+    QZ_CHECK_NEAR(p.value[esc], 8.0, 0.0);
+    QZ_CHECK(qz_params_set(&p, esc, 95.0f) == QZ_ERR_ARG);
+    QZ_CHECK(qz_params_set(&p, esc, NAN) == QZ_ERR_ARG);
+    QZ_CHECK(qz_params_set(&p, esc, INFINITY) == QZ_ERR_ARG);
+    QZ_CHECK_NEAR(p.value[esc], 8.0, 0.0);
+    QZ_CHECK(qz_params_set(&p, frame, 0.5f) == QZ_ERR_ARG); /* an INT32 parameter */
+    QZ_CHECK(qz_params_set(&p, frame, 1.0f) == QZ_OK);
+    QZ_CHECK(qz_params_set(&p, qz_params_count(), 1.0f) == QZ_ERR_ARG);
+    QzVehicleSettings v;
+    QzLinkSettings l;
+    QZ_CHECK(qz_params_apply(&p, &v, &l) == QZ_OK);
+    QZ_CHECK(v.mixer.frame == QZ_FRAME_X);
+    QZ_CHECK_NEAR(v.esc.max_duty_pct[0], 8.0, 0.0);
+}
+
+static void apply_refuses_what_the_modules_refuse(void)
+{
+    QzParams p;
+    qz_params_defaults(&p);
+    /* Each in range alone, but min above max is refused by qz_esc. */
+    QZ_CHECK(qz_params_set(&p, (size_t)find("ESC_MIN_DUTY2"), 8.0f) == QZ_OK);
+    QzVehicleSettings v = qz_vehicle_default_settings();
+    v.arm_max_throttle = 0.123f;
+    QzLinkSettings l;
+    QZ_CHECK(qz_params_apply(&p, &v, &l) == QZ_ERR_ARG);
+    QZ_CHECK_NEAR(v.arm_max_throttle, 0.123, 1e-7); /* untouched */
+}
+
+int main(void)
+{
+    QZ_RUN(every_name_is_short_unique_and_found_again);
+    QZ_RUN(defaults_are_the_papers_values);
+    QZ_RUN(paths_are_the_keys_quetzal_params_writes);
+    QZ_RUN(default_set_flies_exactly_as_the_default_vehicle);
+    QZ_RUN(set_checks_range_type_and_finiteness);
+    QZ_RUN(apply_refuses_what_the_modules_refuse);
+    QZ_TEST_EXIT();
+}
