@@ -329,6 +329,7 @@ def _add_bench(sub) -> None:
     _add_bench_sim(benches)
     _add_bench_attitude(benches)
     _add_bench_calib(benches)
+    _add_bench_link(benches)
 
 
 def _report(result, format_result, json_arg: str | None) -> None:
@@ -499,6 +500,25 @@ def _run_bench_calib(args) -> int:
 # quetzal calibrate ... / quetzal noise (the calibration lab: python/quetzal/calib/cli_*.py)
 
 
+def _add_bench_link(sub) -> None:
+    p = sub.add_parser(
+        "link", help="the SITL ground link: command-to-ESC latency, telemetry throughput at 57600 baud",
+        description="Runs the SITL in this process: a pymavlink ground station sends MANUAL_CONTROL steps over "
+                    "loopback UDP and the wall time to the first firmware tick with the new ESC pulse is "
+                    "measured (10 Hz and 1 kHz firmware); then the telemetry received over the XBee-like "
+                    "serial link at 57600 baud, default rates and every stream at 50 Hz.")
+    p.add_argument("--json", metavar="FILE", help="also write the results as JSON to FILE ('-' for stdout only)")
+    p.add_argument("--steps", type=_count(3, 1000), default=20, help="throttle steps per rate (default: %(default)s)")
+
+    def run(args) -> int:
+        from quetzal.bench import link
+
+        _report(link.run(steps=args.steps), link.format_result, args.json)
+        return 0
+
+    p.set_defaults(run=run)
+
+
 def _add_calibrate(sub) -> None:
     from quetzal.calib import cli_gyro, cli_motors
 
@@ -522,7 +542,32 @@ def _add_params(sub) -> None:
     cli_params.register(sub)
 
 
-_COMMANDS = (_add_paper, _add_sim, _add_calibrate, _add_noise, _add_params, _add_bench)
+def _add_sitl(sub) -> None:
+    from quetzal.sitl import cli_sitl
+
+    cli_sitl.register(sub)
+
+
+def _add_gcs(sub) -> None:
+    from quetzal.gcs import cli_gcs
+
+    cli_gcs.register(sub)
+
+
+def _add_xbee(sub) -> None:
+    from quetzal.xbee import cli_xbee
+
+    cli_xbee.register(sub)
+
+
+def _add_log(sub) -> None:
+    from quetzal.log import cli_log
+
+    cli_log.register(sub)
+
+
+_COMMANDS = (_add_paper, _add_sim, _add_sitl, _add_calibrate, _add_noise, _add_params, _add_bench, _add_gcs,
+             _add_xbee, _add_log)
 
 
 def build_parser() -> argparse.ArgumentParser:

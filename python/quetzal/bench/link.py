@@ -1,0 +1,180 @@
+"""``quetzal bench link``: the ground link in the SITL — command-to-ESC latency and telemetry throughput.
+
+* latency: a pymavlink ground station (a thread) sends MANUAL_CONTROL throttle steps over loopback
+  UDP to the SITL loop (this process's main thread, the same ``serve`` as ``quetzal sitl``); the
+  time from the send to the first firmware tick whose ESC pulse reflects the step is measured on
+  the wall clock, for the paper's 10 Hz firmware rate and a 1 kHz one. The path: UDP, the
+  transport, the pacing loop, the tick schedule and ``qz_node_step`` (parse, handle, vehicle tick).
+* throughput: the SITL on its XBee-like pseudo-terminal at 57600 baud (8N1: 5760 bytes/s), a
+  pymavlink reader on the terminal, the default telemetry rates and then every stream at its
+  50 Hz maximum; bytes/s and messages/s received next to the link's capacity.
+Timings are for reading, never asserted.
+"""
+
+from __future__ import annotations
+
+import json
+import tempfile
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["run", "format_result", "LinkBench"]
+
+BAUD = 57600
+STREAMS = ("SR_SYS_STATUS", "SR_ATTITUDE", "SR_ATTITUDE_Q", "SR_SCALED_IMU", "SR_RAW_IMU", "SR_SERVO_OUT",
+           "SR_BATTERY")
+
+
+@dataclass(frozen=True)
+class Latency:
+    firmware_rate_hz: float
+    samples: int
+    median_ms: float
+    p95_ms: float
+    max_ms: float
+    tick_period_ms: float
+
+
+@dataclass(frozen=True)
+class Throughput:
+    config: str
+    baud: int
+    capacity_bytes_s: float
+    bytes_s: float
+    messages_s: float
+    utilisation: float
+    per_message_hz: dict
+
+
+@dataclass(frozen=True)
+class LinkBench:
+    latency: tuple
+    throughput: tuple
+
+
+class _Watch:
+    """Wraps the engine: notes the wall time at which the ESC pulse first changes after a send."""
+
+    def __init__(self, engine):
+        self.engine = engine
+        self.sent_at = None
+        self.pulse = None
+        self.latencies = []
+
+    def __getattr__(self, name):
+        return getattr(self.engine, name)
+
+    def advance(self, until_s, rx=b""):
+        tx = self.engine.advance(until_s, rx)
+        pulse = float(self.engine.sitl.last.vehicle.esc.pulse_us[0])
+        if self.sent_at is not None and self.pulse is not None and pulse != self.pulse:
+            self.latencies.append(time.monotonic() - self.sent_at)
+            self.sent_at = None
+        self.pulse = pulse
+        return tx
+
+
+def _engine(tmp: Path, params: dict):
+    from quetzal.sitl.cli_sitl import DEFAULT_SCENARIO
+    from quetzal.sitl.engine import Engine
+
+    path = tmp / "params.json"
+    path.write_text(json.dumps({"params": params}))
+    return Engine(DEFAULT_SCENARIO, path)
+
+
+def latency(rate_hz: float, steps: int = 20) -> Latency:
+    from pymavlink import mavutil
+
+    from quetzal.sitl.process import serve
+    from quetzal.sitl.transport import UdpTransport
+
+    with tempfile.TemporaryDirectory() as tmp:
+        watch = _Watch(_engine(Path(tmp), {"IMU_RATE": rate_hz}))
+        conn = mavutil.mavlink_connection("udpin:127.0.0.1:0", source_system=255)
+        transport = UdpTransport(conn.port.getsockname())
+
+        def ground():
+            conn.wait_heartbeat(timeout=5)
+            hb = lambda: conn.mav.heartbeat_send(mavutil.mavlink.MAV_TYPE_GCS, 0, 0, 0, 0)  # noqa: E731
+            for _ in range(3):
+                hb()
+                time.sleep(0.1)
+            conn.mav.command_long_send(1, 1, 400, 0, 1, 0, 0, 0, 0, 0, 0)
+            for k in range(steps + 1):
+                time.sleep(0.25 + 0.01 * (k % 7))  # not in step with the tick, so every phase is seen
+                hb()
+                watch.sent_at = time.monotonic()
+                conn.mav.manual_control_send(1, 0, 0, 200 if k % 2 else 400, 0, 0)
+            time.sleep(0.3)
+
+        client = threading.Thread(target=ground, daemon=True)
+        client.start()
+        serve(watch, transport, duration_s=0.9 + (steps + 1) * 0.3 + 0.5, quiet=True)
+        client.join(timeout=5)
+        transport.close()
+        conn.close()
+    ms = np.array(watch.latencies[1:]) * 1e3  # the first step also waits for the arm to settle
+    if len(ms) == 0:
+        raise RuntimeError(f"bench link: no throttle step reached the ESC output at {rate_hz:g} Hz")
+    return Latency(rate_hz, len(ms), float(np.median(ms)), float(np.percentile(ms, 95)), float(ms.max()),
+                   1e3 / rate_hz)
+
+
+def throughput(config: str, params: dict, seconds: float = 4.0) -> Throughput:
+    from pymavlink import mavutil
+
+    from quetzal.sitl.process import serve
+    from quetzal.sitl.transport import PtyTransport
+
+    with tempfile.TemporaryDirectory() as tmp:
+        engine = _engine(Path(tmp), params)
+        transport = PtyTransport(BAUD)
+        counts, total = {}, [0]
+        conn = mavutil.mavlink_connection(transport.name, baud=BAUD, source_system=255)
+
+        def reader():
+            conn.wait_heartbeat(timeout=5)
+            end = time.monotonic() + seconds
+            while time.monotonic() < end:
+                m = conn.recv_match(blocking=True, timeout=0.1)
+                if m is not None and m.get_type() != "BAD_DATA":
+                    counts[m.get_type()] = counts.get(m.get_type(), 0) + 1
+                    total[0] += len(m.get_msgbuf())
+
+        client = threading.Thread(target=reader, daemon=True)
+        client.start()
+        serve(engine, transport, duration_s=seconds + 2.0, quiet=True)
+        client.join(timeout=5)
+        conn.close()
+        transport.close()
+    capacity = BAUD / 10.0
+    return Throughput(config, BAUD, capacity, total[0] / seconds, sum(counts.values()) / seconds,
+                      total[0] / seconds / capacity, {k: v / seconds for k, v in sorted(counts.items())})
+
+
+def run(rates=(10.0, 1000.0), steps: int = 20) -> LinkBench:
+    lat = tuple(latency(r, steps) for r in rates)
+    full = {name: 50.0 for name in STREAMS}
+    full["IMU_RATE"] = 1000.0
+    thr = (throughput("default rates, 10 Hz firmware", {}),
+           throughput("every stream at 50 Hz, 1 kHz firmware", full))
+    return LinkBench(lat, thr)
+
+
+def format_result(result: LinkBench, text_table) -> str:
+    out = ["quetzal bench link: MANUAL_CONTROL over loopback UDP -> first firmware tick with the new ESC pulse",
+           text_table(["firmware rate", "steps", "median ms", "p95 ms", "max ms", "tick period ms"],
+                      [[f"{x.firmware_rate_hz:g} Hz", x.samples, f"{x.median_ms:.2f}", f"{x.p95_ms:.2f}",
+                        f"{x.max_ms:.2f}", f"{x.tick_period_ms:g}"] for x in result.latency]),
+           "", f"telemetry over the SITL's serial link at {BAUD} baud (8N1), read by pymavlink",
+           text_table(["config", "capacity B/s", "received B/s", "messages/s", "use of link"],
+                      [[x.config, f"{x.capacity_bytes_s:.0f}", f"{x.bytes_s:.0f}", f"{x.messages_s:.1f}",
+                        f"{100 * x.utilisation:.0f} %"] for x in result.throughput])]
+    for x in result.throughput:
+        out.append(f"  {x.config}: " + ", ".join(f"{k} {v:.1f}/s" for k, v in x.per_message_hz.items()))
+    return "\n".join(out)

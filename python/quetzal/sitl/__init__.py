@@ -1,0 +1,8 @@
+"""The SITL process: the firmware application (qz_node) and the simulated plant, paced to the
+wall clock, speaking MAVLink 2 over UDP or a pseudo-terminal (``quetzal sitl``, docs/sitl.md).
+
+Modules: ``engine`` (the C QsSitl and its parameter store), ``params_file`` (the atomic JSON
+store), ``transport`` (UDP, and the XBee-like pseudo-terminal), ``frames`` (MAVLink frame
+boundaries), ``process`` (the paced loop), ``cli_sitl`` (the command). Nothing is imported
+here, so ``quetzal --help`` does not load the compiled core.
+"""

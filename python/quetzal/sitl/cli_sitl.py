@@ -1,0 +1,118 @@
+"""``quetzal sitl [SCENARIO]``: the firmware and the simulated vehicle as a live MAVLink system.
+
+By default it sends to UDP 127.0.0.1:14550, where QGroundControl, MAVProxy (``udpin``) and
+``quetzal gcs udp:127.0.0.1:14550`` listen, and answers whoever writes to it, as PX4's SITL does.
+``--serial`` offers a pseudo-terminal that behaves like the paper's XBee link instead.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+__all__ = ["register", "run"]
+
+DEFAULT_SCENARIO = Path(__file__).resolve().parents[3] / "scenarios" / "sitl-stand.toml"
+
+
+def register(sub) -> None:
+    from quetzal.cli import _finite
+
+    p = sub.add_parser(
+        "sitl", help="run the firmware and the simulated vehicle live, speaking MAVLink 2",
+        description="Software in the loop: the firmware application (qz_node) and the simulator's plant, "
+                    "paced to the wall clock, on UDP (default) or a pseudo-terminal (docs/sitl.md).")
+    p.add_argument("scenario", nargs="?", type=Path, default=None,
+                   help="scenario file for the plant, sensors and disturbances (default: scenarios/sitl-stand.toml)")
+    p.add_argument("--gcs", default="udp:127.0.0.1:14550", metavar="udp:HOST:PORT",
+                   help="where to send telemetry (default udp:127.0.0.1:14550)")
+    p.add_argument("--bind", default="127.0.0.1:0", metavar="HOST:PORT",
+                   help="local UDP address (default 127.0.0.1 and a free port)")
+    p.add_argument("--serial", action="store_true", help="offer a pseudo-terminal instead of UDP")
+    p.add_argument("--baud", type=int, default=57600, help="serial link rate, bit/s (default 57600)")
+    p.add_argument("--payload", type=int, default=100, help="radio packet payload, bytes (XBee: 100)")
+    p.add_argument("--latency", type=_finite, default=0.01, metavar="S", help="radio packet latency, s")
+    p.add_argument("--loss", type=_finite, default=0.0, help="radio packet loss probability, [0, 1)")
+    p.add_argument("--serial-link", default=None, metavar="PATH", help="also make PATH a symlink to the terminal")
+    p.add_argument("--speed", type=_finite, default=1.0, metavar="X", help="simulated seconds per wall second")
+    p.add_argument("--duration", type=_finite, default=None, metavar="S", help="stop after S simulated seconds")
+    p.add_argument("--params", type=Path, default=None, metavar="FILE",
+                   help="parameter file (default: out/sitl/<scenario>/params.json)")
+    p.add_argument("--signing-key", type=Path, default=None, metavar="FILE",
+                   help="MAVLink 2 signing key: a file with 64 hex characters")
+    p.add_argument("--sysid", type=int, default=1, help="MAVLink system id (default 1)")
+    p.add_argument("--quiet", action="store_true", help="do not echo the vehicle's STATUSTEXT")
+    p.set_defaults(run=run)
+
+
+def read_key(path: Path) -> bytes:
+    from quetzal.cli import UsageError
+
+    try:
+        text = path.read_text(encoding="ascii").strip()
+    except (OSError, UnicodeDecodeError) as e:
+        raise UsageError(f"--signing-key {path}: cannot read it ({e.__class__.__name__})") from None
+    try:
+        key = bytes.fromhex(text)
+    except ValueError:
+        key = b""
+    if len(key) != 32:
+        raise UsageError(f"--signing-key {path}: expected 64 hex characters")
+    return key
+
+
+def run(args) -> int:
+    from quetzal.cli import UsageError
+    from quetzal.sitl.engine import Engine, SitlError
+    from quetzal.sitl.process import serve
+    from quetzal.sitl.transport import PtyTransport, TransportError, UdpTransport, parse_host_port
+
+    if not args.speed > 0.0:
+        raise UsageError("--speed must be > 0")
+    if args.duration is not None and not args.duration > 0.0:
+        raise UsageError("--duration must be > 0")
+    scenario = args.scenario or DEFAULT_SCENARIO
+    if not scenario.is_file():
+        raise UsageError(f"no scenario file {scenario}")
+    key = read_key(args.signing_key) if args.signing_key else None
+    params = args.params or Path("out") / "sitl" / scenario.stem / "params.json"
+    try:
+        engine = Engine(scenario, params, system_id=args.sysid, signing_key=key)
+        if args.serial:
+            transport = PtyTransport(args.baud, args.payload, args.latency, args.loss, link=args.serial_link)
+        else:
+            if not args.gcs.startswith("udp:"):
+                raise UsageError(f"--gcs must be udp:HOST:PORT, got {args.gcs!r}")
+            transport = UdpTransport(parse_host_port(args.gcs[4:], "--gcs"), parse_host_port(args.bind, "--bind"))
+    except (SitlError, TransportError) as e:
+        print(f"quetzal sitl: error: {e}")
+        return 1
+    for warning in engine.params.warnings:
+        print(f"quetzal sitl: warning: {warning}")
+    _banner(args, engine, transport, scenario, params)
+    try:
+        summary = serve(engine, transport, speed=args.speed, duration_s=args.duration, quiet=args.quiet)
+    finally:
+        transport.close()
+    print(f"quetzal sitl: stopped ({summary['stopped_by']}) at t = {summary['sim_s']:.2f} s simulated, "
+          f"{summary['wall_s']:.2f} s wall ({summary['realtime_factor']:.1f}x); "
+          f"{engine.params.saves} parameter save(s) to {params}", flush=True)
+    return 0
+
+
+def _banner(args, engine, transport, scenario, params) -> None:
+    rate = 1.0 / engine.dt_s
+    print(f"quetzal sitl: {scenario.name}, firmware at {rate:g} Hz, {args.speed:g}x real time, "
+          f"system id {args.sysid}{', signing on' if args.signing_key else ''}; parameters in {params}")
+    if args.serial:
+        print(f"quetzal sitl: serial link {transport.name} ({args.baud} baud, {args.payload}-byte packets, "
+              f"{args.latency * 1e3:g} ms, loss {args.loss:g})"
+              + (f", also {args.serial_link}" if args.serial_link else ""))
+        print(f"  connect: quetzal gcs serial:{transport.name}:{args.baud}   |   "
+              f"mavproxy.py --master={transport.name} --baudrate {args.baud}")
+    else:
+        host, port = transport.local
+        gh, gp = transport.gcs
+        print(f"quetzal sitl: UDP {host}:{port}, sending to {gh}:{gp}")
+        print(f"  connect: QGroundControl (listens on {gp} by default)   |   quetzal gcs udp:{gh}:{gp}   |   "
+              f"mavproxy.py --master=udpin:{gh}:{gp}")
+    print("  stop: Ctrl-C", flush=True)

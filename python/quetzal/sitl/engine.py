@@ -1,0 +1,135 @@
+"""One SITL vehicle: a scenario's plant and sensors with the firmware application in the loop.
+
+:class:`Engine` owns the C ``QsSitl`` (sim/include/qzsim/qs_sitl.h) and its parameter store, and
+advances it to a given simulated time, passing the ground station's bytes in and returning the
+firmware's. Pacing to the wall clock and the transports are the process's job (process.py).
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+
+from quetzal.core import ffi, lib
+from quetzal.sim import structs
+from quetzal.sim.scenario import Scenario, load_scenario
+from quetzal.sim.schema import ScenarioError
+from quetzal.sitl.params_file import ParamFile
+
+__all__ = ["Engine", "SitlError", "scenario_overlay"]
+
+TX_CAPACITY = 64 * 1024
+_INDEX_RE = re.compile(r"\[(\d+)\]")
+
+
+class SitlError(RuntimeError):
+    """A SITL that cannot start; the message is one line."""
+
+
+class Engine:
+    def __init__(self, scenario: Scenario | str | Path, params_path: str | Path | None = None,
+                 system_id: int = 1, signing_key: bytes | None = None):
+        try:
+            self.scenario = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+            self._built = structs.build(self.scenario)
+        except ScenarioError as e:
+            raise SitlError(str(e)) from None
+        if not 1 <= system_id <= 255:
+            raise SitlError(f"system id must be 1..255, got {system_id}")
+        self.params = ParamFile(params_path, scenario_overlay(self._built.scenario.firmware))
+        # cffi callbacks: kept on self so they live as long as the C struct that points at them.
+        self._load_cb = ffi.callback("int(void *, float *, size_t)", self._load, error=-1)
+        self._save_cb = ffi.callback("int(void *, const float *, size_t)", self._save, error=-1)
+        self._store = ffi.new("QzParamStore *")
+        self._store.load = self._load_cb
+        self._store.save = self._save_cb
+        self.sitl = ffi.new("QsSitl *")
+        err = ffi.new("char[]", structs.ERR_LEN)
+        if lib.qs_sitl_init(self.sitl, self._built.scenario, self._store, system_id, err, structs.ERR_LEN) != 0:
+            raise SitlError(structs.c_error(err))
+        if signing_key is not None:
+            if len(signing_key) != 32:
+                raise SitlError("the signing key must be 32 bytes")
+            self._key = ffi.new("uint8_t[32]", signing_key)
+            lib.qz_node_set_signing_key(ffi.addressof(self.sitl.node), self._key, _signing_epoch_10us())
+        self._tx = ffi.new("uint8_t[]", TX_CAPACITY)
+        self._tx_len = ffi.new("size_t *")
+        self._pending = b""  # rx bytes not yet consumed (no tick was due)
+
+    def _load(self, _ctx, values, n):
+        return self.params.load_into(values, n)
+
+    def _save(self, _ctx, values, n):
+        return self.params.save_from(values, n)
+
+    @property
+    def time_s(self) -> float:
+        return float(self.sitl.t_s)
+
+    @property
+    def dt_s(self) -> float:
+        return float(self.sitl.dt_s)
+
+    def advance(self, until_s: float, rx: bytes = b"") -> bytes:
+        """Runs every tick due by until_s; rx goes to the first one. Returns the bytes sent."""
+        data = self._pending + rx
+        out = []
+        while True:
+            ran = lib.qs_sitl_advance(self.sitl, until_s, data, len(data), self._tx, TX_CAPACITY, self._tx_len)
+            out.append(bytes(ffi.buffer(self._tx, self._tx_len[0])))
+            if ran > 0:
+                data = b""
+            if ran == 0 or self.sitl.t_s > until_s + 5e-7:
+                break
+        self._pending = data
+        return b"".join(out)
+
+    def state(self) -> dict:
+        """The vehicle as it stands (for the console and the tests: the truth, not telemetry)."""
+        s, last = self.sitl.plant.s, self.sitl.last
+        return {"t_s": self.time_s, "armed": bool(last.vehicle.armed), "link_ok": bool(last.link_ok),
+                "q": tuple(s.q), "pos_ned_m": tuple(s.pos_ned_m), "motor_w_rad_s": tuple(s.motor_w_rad_s),
+                "esc_pulse_us": tuple(float(x) for x in last.vehicle.esc.pulse_us),
+                "esc_duty_pct": tuple(float(x) for x in last.vehicle.esc.duty_pct), "vbat_v": float(s.vbat_v)}
+
+    def link_stats(self):
+        return lib.qz_node_link_stats(ffi.addressof(self.sitl.node))
+
+
+def _signing_epoch_10us() -> int:
+    """MAVLink signing timestamps count 10 us units from 2015-01-01 00:00 UTC."""
+    import time
+
+    return max(0, int((time.time() - 1420070400.0) * 1e5))
+
+
+def scenario_overlay(firmware) -> dict[str, float]:
+    """The scenario's firmware settings as parameter values, where they differ from the defaults.
+
+    Each table entry's ``path`` names a field of QzVehicleSettings (e.g. ``gyro.cal_matrix[0][1]``);
+    paths outside it (link settings) have no scenario value.
+    """
+    overlay = {}
+    for e in ParamFile(None).table:
+        value = _resolve(firmware, e.path)
+        if value is None:
+            continue
+        value = float(value)
+        if np.float32(value) != np.float32(e.default):
+            overlay[e.name] = value
+    return overlay
+
+
+def _resolve(struct, path: str):
+    obj = struct
+    for part in path.split("."):
+        name = _INDEX_RE.sub("", part)
+        try:
+            obj = getattr(obj, name)
+            for index in _INDEX_RE.findall(part):
+                obj = obj[int(index)]
+        except (AttributeError, IndexError, TypeError):
+            return None
+    return obj if isinstance(obj, (int, float)) else None

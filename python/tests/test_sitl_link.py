@@ -1,0 +1,123 @@
+"""`quetzal sitl` against pymavlink over loopback UDP: the issue's compatibility checks.
+
+Heartbeat, the full parameter list, a set with range rejection, arm with ACK, MANUAL_CONTROL
+throttle moving SERVO_OUTPUT_RAW, disarm, link-loss failsafe, and signing.
+"""
+
+import time
+
+import pytest
+
+pytest.importorskip("pymavlink")
+from pymavlink import mavutil  # noqa: E402
+
+from sitl_client import MAV_CMD_COMPONENT_ARM_DISARM, Sitl  # noqa: E402
+
+ACCEPTED = mavutil.mavlink.MAV_RESULT_ACCEPTED
+ARMED = mavutil.mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+
+
+@pytest.fixture
+def sitl(tmp_path):
+    s = Sitl(tmp_path)
+    yield s
+    s.stop()
+
+
+def fetch_params(s: Sitl, timeout: float = 15.0) -> dict:
+    s.conn.mav.param_request_list_send(s.conn.target_system, 1)
+    values, count = {}, None
+    end = time.monotonic() + timeout
+    while time.monotonic() < end and (count is None or len(values) < count):
+        m = s.recv("PARAM_VALUE", timeout=1.0)
+        if m is not None:
+            count = m.param_count
+            values[m.param_index] = (m.param_id, m.param_value)
+    return {name: v for name, v in values.values()}, count
+
+
+def stopped_pulses(s: Sitl):
+    m = s.recv("SERVO_OUTPUT_RAW")
+    return [m.servo1_raw, m.servo2_raw, m.servo3_raw, m.servo4_raw]
+
+
+def test_heartbeat_identifies_a_generic_quadrotor(sitl):
+    hb = sitl.heartbeat()
+    assert hb.type == mavutil.mavlink.MAV_TYPE_QUADROTOR
+    assert hb.autopilot == mavutil.mavlink.MAV_AUTOPILOT_GENERIC
+    assert hb.get_srcComponent() == 1
+    assert not hb.base_mode & ARMED
+
+
+def test_parameter_list_is_complete_and_a_bad_set_echoes_the_old_value(sitl):
+    from quetzal.core import lib
+
+    sitl.heartbeat()
+    params, count = fetch_params(sitl)
+    assert count == lib.qz_params_count()
+    assert len(params) == count
+    name = "FS_LINK_TIMEOUT" if "FS_LINK_TIMEOUT" in params else sorted(params)[0]
+    old = params[name]
+    sitl.conn.mav.param_set_send(sitl.conn.target_system, 1, name.encode(), 1e9,
+                                 mavutil.mavlink.MAV_PARAM_TYPE_REAL32)
+    echo = sitl.recv("PARAM_VALUE", condition=lambda m: m.param_id == name)
+    assert echo is not None and echo.param_value == pytest.approx(old)
+
+
+def test_arm_throttle_moves_the_esc_pulses_then_disarm_stops_them(sitl):
+    sitl.heartbeat()
+    idle = stopped_pulses(sitl)
+    ack = sitl.command(MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    assert ack is not None and ack.result == ACCEPTED
+    assert sitl.recv("HEARTBEAT", condition=lambda m: m.base_mode & ARMED) is not None
+    for _ in range(10):
+        sitl.conn.mav.manual_control_send(sitl.conn.target_system, 0, 0, 500, 0, 0)
+        time.sleep(0.05)
+    moved = sitl.recv("SERVO_OUTPUT_RAW", condition=lambda m: m.servo1_raw > idle[0] + 50)
+    assert moved is not None, "half throttle never raised the ESC pulses"
+    ack = sitl.command(MAV_CMD_COMPONENT_ARM_DISARM, 0)
+    assert ack is not None and ack.result == ACCEPTED
+    assert sitl.recv("SERVO_OUTPUT_RAW", condition=lambda m: m.servo1_raw == idle[0]) is not None
+
+
+def test_link_loss_disarms_within_the_failsafe_time(sitl):
+    sitl.heartbeat()
+    sitl.recv("SYS_STATUS")  # a few GCS heartbeats first: arming needs the ground link
+    ack = sitl.command(MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    assert ack is not None and ack.result == ACCEPTED
+    assert sitl.recv("HEARTBEAT", condition=lambda m: m.base_mode & ARMED) is not None
+    sitl.conn.mav.manual_control_send(sitl.conn.target_system, 0, 0, 300, 0, 0)
+    silent_since = time.monotonic()
+    texts, disarmed_after = [], None
+    while time.monotonic() - silent_since < 3.0 and disarmed_after is None:
+        m = sitl.conn.recv_match(type=["HEARTBEAT", "STATUSTEXT"], blocking=True, timeout=0.1)
+        if m is not None and m.get_type() == "STATUSTEXT":
+            texts.append(m.text)
+        elif m is not None and not m.base_mode & ARMED:
+            disarmed_after = time.monotonic() - silent_since
+    assert disarmed_after is not None, "still armed 3 s after the ground went silent"
+    # the 0.5 s failsafe, plus up to one 1 Hz heartbeat period before it shows, plus slack
+    assert disarmed_after < 0.5 + 1.0 + 0.5
+    end = time.monotonic() + 0.5  # the heartbeat can come first within the failsafe's tick
+    while time.monotonic() < end and not any("link" in t.lower() for t in texts):
+        m = sitl.conn.recv_match(type="STATUSTEXT", blocking=True, timeout=0.1)
+        if m is not None:
+            texts.append(m.text)
+    assert any("link" in t.lower() for t in texts), texts
+
+
+def test_signing_rejects_an_unsigned_arm_and_accepts_a_signed_one(tmp_path):
+    key = bytes(range(32))
+    s = Sitl(tmp_path, key=key)
+    try:
+        s.conn.setup_signing(key, sign_outgoing=False)
+        s.heartbeat()
+        ack = s.command(MAV_CMD_COMPONENT_ARM_DISARM, 1, timeout=1.5)
+        assert ack is None or ack.result != ACCEPTED
+        assert s.recv("HEARTBEAT", timeout=1.5, condition=lambda m: m.base_mode & ARMED) is None
+        s.conn.mav.signing.sign_outgoing = True
+        s.recv("SYS_STATUS")  # signed heartbeats: the ground link, as the firmware counts it under signing
+        ack = s.command(MAV_CMD_COMPONENT_ARM_DISARM, 1)
+        assert ack is not None and ack.result == ACCEPTED
+    finally:
+        s.stop()
