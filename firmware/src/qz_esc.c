@@ -1,4 +1,4 @@
-/* ESC PWM output (see qz_esc.h). */
+/* ESC output in PWM, PWM 400 Hz and OneShot125 (see qz_esc.h). */
 #include "quetzal/qz_esc.h"
 
 #include <math.h>
@@ -10,13 +10,45 @@ QzEscSettings qz_esc_default_settings(void)
         .stop_duty_pct = 5.0f,
         .min_duty_pct = {5.4f, 5.4f, 5.5f, 6.0f},
         .max_duty_pct = {7.6f, 7.6f, 7.6f, 7.6f},
+        .protocol = QZ_ESC_PWM,
+        .oneshot_rate_hz = 0.0f,
     };
     return s;
 }
 
-QzStatus qz_esc_check_settings(const QzEscSettings *s)
+float qz_esc_frame_rate_hz(const QzEscSettings *s, float loop_rate_hz)
 {
-    if (!(s->rate_hz >= 1.0f && s->rate_hz <= 500.0f) || !(s->stop_duty_pct > 0.0f)) {
+    switch (s->protocol) {
+    case QZ_ESC_PWM:
+        return s->rate_hz;
+    case QZ_ESC_PWM400:
+        return 400.0f;
+    case QZ_ESC_ONESHOT125:
+        if (s->oneshot_rate_hz > 0.0f) {
+            return s->oneshot_rate_hz;
+        }
+        return loop_rate_hz > 0.0f && loop_rate_hz <= 1e6f ? loop_rate_hz : 0.0f; /* NaN: 0 */
+    default:
+        return 0.0f;
+    }
+}
+
+/* Duty of the frame sent per duty % of the settings: 1 for PWM, whose duty is its own frame's;
+ * the others keep the 20 ms reference's pulse widths (/8 for OneShot125) in a shorter frame. */
+static float duty_scale(const QzEscSettings *s, float frame_hz)
+{
+    if (s->protocol == QZ_ESC_PWM) {
+        return 1.0f;
+    }
+    float ref_us_per_pct = s->protocol == QZ_ESC_ONESHOT125 ? 25.0f : 200.0f;
+    return ref_us_per_pct * frame_hz * 1e-4f;
+}
+
+static QzStatus check_common(const QzEscSettings *s)
+{
+    if ((s->protocol != QZ_ESC_PWM && s->protocol != QZ_ESC_PWM400 && s->protocol != QZ_ESC_ONESHOT125) ||
+        !(s->rate_hz >= 1.0f && s->rate_hz <= 500.0f) || !(s->stop_duty_pct > 0.0f) ||
+        !(s->oneshot_rate_hz == 0.0f || (s->oneshot_rate_hz >= 1.0f && s->oneshot_rate_hz <= 4000.0f))) {
         return QZ_ERR_ARG;
     }
     for (int i = 0; i < QZ_MOTOR_COUNT; i++) {
@@ -26,6 +58,27 @@ QzStatus qz_esc_check_settings(const QzEscSettings *s)
         }
     }
     return QZ_OK;
+}
+
+/* The longest pulse leaves a tenth of the frame for the gap the ESC needs to see its end. */
+static QzStatus check_frame(const QzEscSettings *s, float frame_hz)
+{
+    float scale = duty_scale(s, frame_hz);
+    for (int i = 0; i < QZ_MOTOR_COUNT; i++) {
+        if (!(s->max_duty_pct[i] * scale <= 90.0f)) {
+            return QZ_ERR_ARG;
+        }
+    }
+    return QZ_OK;
+}
+
+QzStatus qz_esc_check_settings(const QzEscSettings *s)
+{
+    if (check_common(s) != QZ_OK) {
+        return QZ_ERR_ARG;
+    }
+    float frame = qz_esc_frame_rate_hz(s, 0.0f);
+    return frame > 0.0f ? check_frame(s, frame) : QZ_OK; /* OneShot125 per tick: at output */
 }
 
 /* lroundf (halves away from zero) for 0 <= x < 2^32, without the library call: below 2^23,
@@ -49,23 +102,29 @@ static void set_pulse(QzEscOutput *out, int i, float duty_pct, float rate_hz)
     out->compare[i] = round_nonneg(duty_pct * 0.01f * (float)out->period_counts);
 }
 
-QzStatus qz_esc_output(const QzEscSettings *s, bool armed, const float throttle[QZ_MOTOR_COUNT],
-                       uint32_t timer_clock_hz, uint32_t max_period_counts, QzEscOutput *out)
+QzStatus qz_esc_output_at(const QzEscSettings *s, bool armed, const float throttle[QZ_MOTOR_COUNT],
+                          float loop_rate_hz, uint32_t timer_clock_hz, uint32_t max_period_counts,
+                          QzEscOutput *out)
 {
-    if (qz_esc_check_settings(s) != QZ_OK || timer_clock_hz == 0) {
+    float frame = qz_esc_frame_rate_hz(s, loop_rate_hz);
+    if (check_common(s) != QZ_OK || !(frame > 0.0f) || check_frame(s, frame) != QZ_OK ||
+        timer_clock_hz == 0) {
         *out = (QzEscOutput){0};
         return QZ_ERR_ARG;
     }
-    float period = (float)timer_clock_hz / s->rate_hz;
-    /* Fewer than 1000 counts per period cannot resolve the 1 % steps that matter to an ESC.
-     * The 2e9 cap keeps every count a 32-bit value on the target. */
-    if (period < 1000.0f || period > 2.0e9f ||
+    float scale = duty_scale(s, frame);
+    float period = (float)timer_clock_hz / frame;
+    /* Fewer than 50 counts across the nominal 5 % span cannot resolve the 2 % throttle steps that
+     * matter to an ESC (for PWM: a period under 1000 counts). The 2e9 cap keeps every count a
+     * 32-bit value on the target. */
+    if (period * 0.05f * scale < 50.0f || period > 2.0e9f ||
         (max_period_counts != 0 && period > (float)max_period_counts)) {
         *out = (QzEscOutput){0};
         return QZ_ERR_ARG;
     }
     /* Every field is written below. */
     out->period_counts = round_nonneg(period);
+    out->frame_rate_hz = frame;
     for (int i = 0; i < QZ_MOTOR_COUNT; i++) {
         float duty = s->stop_duty_pct;
         if (armed && isfinite(throttle[i])) {
@@ -74,7 +133,13 @@ QzStatus qz_esc_output(const QzEscSettings *s, bool armed, const float throttle[
             t = t < 1.0f ? t : 1.0f;
             duty = s->min_duty_pct[i] + t * (s->max_duty_pct[i] - s->min_duty_pct[i]);
         }
-        set_pulse(out, i, duty, s->rate_hz);
+        set_pulse(out, i, duty * scale, frame);
     }
     return QZ_OK;
+}
+
+QzStatus qz_esc_output(const QzEscSettings *s, bool armed, const float throttle[QZ_MOTOR_COUNT],
+                       uint32_t timer_clock_hz, uint32_t max_period_counts, QzEscOutput *out)
+{
+    return qz_esc_output_at(s, armed, throttle, 0.0f, timer_clock_hz, max_period_counts, out);
 }

@@ -1,4 +1,5 @@
-/* ESC pulses against the paper's numbers: 50 Hz, 5-10 % duty, Table 2's per-motor limits. */
+/* ESC pulses against the paper's numbers (50 Hz, 5-10 % duty, Table 2's per-motor limits) and the
+ * published widths of PWM at 400 Hz (1-2 ms) and OneShot125 (125-250 us). */
 #include "qz_test.h"
 #include "quetzal/qz_esc.h"
 
@@ -85,6 +86,74 @@ static void inconsistent_limits_are_refused(void)
     QZ_CHECK(qz_esc_output(&s, false, t, 10000u, 0u, &o) == QZ_ERR_ARG); /* 200 counts: too coarse */
 }
 
+
+/* PWM at 400 Hz keeps the servo widths of the 50 Hz calibration: 1.0 ms stop, 1.52 ms full. */
+static void pwm400_keeps_the_pulse_widths_in_a_shorter_frame(void)
+{
+    QzEscSettings s = qz_esc_default_settings();
+    s.protocol = QZ_ESC_PWM400;
+    QZ_CHECK(qz_esc_check_settings(&s) == QZ_OK);
+    const float t[4] = {0.0f, 1.0f, 0.5f, 0.0f};
+    QzEscOutput o;
+    QZ_CHECK(qz_esc_output(&s, true, t, 1000000u, 0u, &o) == QZ_OK);
+    QZ_CHECK(o.period_counts == 2500u); /* 2.5 ms */
+    QZ_CHECK_NEAR(o.frame_rate_hz, 400.0, 0.0);
+    QZ_CHECK_NEAR(o.pulse_us[0], 1080.0, 1e-2);     /* 5.4 % of 20 ms */
+    QZ_CHECK_NEAR(o.pulse_us[1], 1520.0, 1e-2);
+    QZ_CHECK_NEAR(o.pulse_us[2], 10.0 * (5.5 + 0.5 * 2.1) * 20.0, 2e-2);
+    QZ_CHECK(o.compare[1] == 1520u);
+    QZ_CHECK_NEAR(o.duty_pct[1], 100.0 * 1520.0 / 2500.0, 1e-4); /* of the frame sent */
+    QZ_CHECK(qz_esc_output(&s, false, t, 1000000u, 0u, &o) == QZ_OK);
+    QZ_CHECK_NEAR(o.pulse_us[3], 1000.0, 1e-2);
+    /* a 12 % maximum would be 2.4 ms: no gap left in a 2.5 ms frame */
+    s.max_duty_pct[2] = 12.0f;
+    QZ_CHECK(qz_esc_check_settings(&s) == QZ_ERR_ARG);
+}
+
+/* OneShot125: an eighth of the widths, 125 us stop to 250 us nominal full, one frame per tick. */
+static void oneshot125_sends_an_eighth_of_the_width_each_tick(void)
+{
+    QzEscSettings s = qz_esc_default_settings();
+    s.protocol = QZ_ESC_ONESHOT125;
+    QZ_CHECK(qz_esc_check_settings(&s) == QZ_OK); /* per tick: the frame is checked at output */
+    const float t[4] = {0.0f, 1.0f, 0.25f, 0.0f};
+    QzEscOutput o;
+    QZ_CHECK(qz_esc_output(&s, true, t, 8000000u, 0u, &o) == QZ_ERR_ARG); /* no loop rate known */
+    QZ_CHECK(o.period_counts == 0u && o.pulse_us[0] == 0.0f);
+    QZ_CHECK(qz_esc_output_at(&s, true, t, 1000.0f, 8000000u, 0u, &o) == QZ_OK);
+    QZ_CHECK_NEAR(o.frame_rate_hz, 1000.0, 0.0);
+    QZ_CHECK(o.period_counts == 8000u);
+    QZ_CHECK_NEAR(o.pulse_us[0], 135.0, 1e-3); /* 1080 / 8 */
+    QZ_CHECK_NEAR(o.pulse_us[1], 190.0, 1e-3); /* 1520 / 8 */
+    QZ_CHECK(o.compare[1] == 1520u);           /* 190 us at 8 MHz */
+    QZ_CHECK_NEAR(o.duty_pct[1], 19.0, 1e-4);  /* of the 1 ms frame */
+    QZ_CHECK(qz_esc_output_at(&s, false, t, 1000.0f, 8000000u, 0u, &o) == QZ_OK);
+    QZ_CHECK_NEAR(o.pulse_us[2], 125.0, 1e-3);
+    s.max_duty_pct[0] = 10.0f;
+    QZ_CHECK(qz_esc_output_at(&s, false, t, 4000.0f, 8000000u, 0u, &o) == QZ_ERR_ARG); /* 250 of 250 us */
+    QZ_CHECK(qz_esc_output_at(&s, false, t, NAN, 8000000u, 0u, &o) == QZ_ERR_ARG);
+}
+
+static void oneshot125_at_a_set_rate_ignores_the_loop(void)
+{
+    QzEscSettings s = qz_esc_default_settings();
+    s.protocol = QZ_ESC_ONESHOT125;
+    s.oneshot_rate_hz = 2000.0f;
+    const float t[4] = {0.0f, 0.0f, 0.0f, 0.0f};
+    QzEscOutput o;
+    QZ_CHECK(qz_esc_output(&s, false, t, 1000000u, 0u, &o) == QZ_OK);
+    QZ_CHECK(o.period_counts == 500u && o.compare[0] == 125u);
+    QZ_CHECK_NEAR(qz_esc_frame_rate_hz(&s, 8000.0f), 2000.0, 0.0);
+    /* 100 kHz: 12.5 counts across the 125 us span, coarser than 2 % throttle steps */
+    QZ_CHECK(qz_esc_output(&s, false, t, 100000u, 0u, &o) == QZ_ERR_ARG);
+    s.oneshot_rate_hz = 0.5f;
+    QZ_CHECK(qz_esc_check_settings(&s) == QZ_ERR_ARG);
+    s = qz_esc_default_settings();
+    s.protocol = (QzEscProtocol)7;
+    QZ_CHECK(qz_esc_check_settings(&s) == QZ_ERR_ARG);
+    QZ_CHECK(qz_esc_frame_rate_hz(&s, 1000.0f) == 0.0f);
+}
+
 int main(void)
 {
     QZ_RUN(defaults_are_table_2);
@@ -93,5 +162,8 @@ int main(void)
     QZ_RUN(non_finite_throttle_stops_that_motor);
     QZ_RUN(timer_compare_scales_with_clock_and_rate);
     QZ_RUN(inconsistent_limits_are_refused);
+    QZ_RUN(pwm400_keeps_the_pulse_widths_in_a_shorter_frame);
+    QZ_RUN(oneshot125_sends_an_eighth_of_the_width_each_tick);
+    QZ_RUN(oneshot125_at_a_set_rate_ignores_the_loop);
     QZ_TEST_EXIT();
 }
