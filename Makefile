@@ -51,6 +51,7 @@ bench: venv arm-build $(VENV)/.rotorpy $(VENV)/.attitude-peers $(VENV)/.imucal
 	else echo "skipping bench attitude: no BROAD trials at $(BROAD) (make bench BROAD=DIR)"; fi
 	$(VENV)/bin/quetzal bench calib --json out/bench/calib.json
 	$(VENV)/bin/quetzal bench link --json out/bench/link.json
+	$(VENV)/bin/quetzal bench control --json out/bench/control.json
 
 # RotorPy is only the sim bench's peer, so only `make bench` installs it.
 $(VENV)/.rotorpy: $(VENV)/.installed

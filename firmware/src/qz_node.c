@@ -97,7 +97,8 @@ static void safe_outputs(QzNode *node, QzNodeOutputs *out)
     node->motor_test_until_us = 0u;
     float idle[QZ_MOTOR_COUNT] = {0.0f, 0.0f, 0.0f, 0.0f};
     const QzVehicleSettings *s = &node->vehicle.settings;
-    qz_esc_output(&s->esc, false, idle, s->timer_clock_hz, s->timer_max_counts, &out->vehicle.esc);
+    qz_esc_output_at(&s->esc, false, idle, s->imu_rate_hz, s->timer_clock_hz, s->timer_max_counts,
+                     &out->vehicle.esc);
     out->vehicle.q = (QzQuat){1.0f, 0.0f, 0.0f, 0.0f};
 }
 
@@ -142,6 +143,11 @@ QzStatus qz_node_step(QzNode *node, const QzNodeInputs *in, QzNodeOutputs *out)
     memcpy(vin.acc_counts, in->acc_counts, sizeof vin.acc_counts);
     vin.arm = node->arm_request;
     vin.throttle = node->throttle;
+    vin.mode = node->flight_mode;
+    /* MANUAL_CONTROL axes: x forward (nose down: negative pitch), y right (positive roll), r yaw. */
+    vin.stick[0] = node->stick_y;
+    vin.stick[1] = -node->stick_x;
+    vin.stick[2] = node->stick_r;
     QzStatus status = qz_step(&node->vehicle, &vin, &out->vehicle);
     qz_node_after_step(node, in->time_us, &out->vehicle);
     report_arming(node, out->vehicle.armed);
@@ -151,7 +157,7 @@ QzStatus qz_node_step(QzNode *node, const QzNodeInputs *in, QzNodeOutputs *out)
     out->params_changed = l->params_changed;
     out->custom_mode = node->calibrate_gyro_pending ? QZ_MODE_CALIBRATING
                        : node->motor_test_until_us != 0u ? QZ_MODE_MOTOR_TEST
-                                                         : QZ_MODE_OPEN_LOOP;
+                                                         : (uint32_t)out->vehicle.mode;
     QzTx tx = {in->tx, in->tx_capacity, 0u};
     qz_node_transmit(node, in, out, &tx);
     out->tx_len = tx.len;

@@ -204,6 +204,22 @@ static void message_interval(QzNode *n, const QzCommand *c)
     ack(n, c, MAV_RESULT_DENIED);
 }
 
+/* DO_SET_MODE: param1 carries MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, param2 the QzFlightMode. The mode
+ * is accepted at any time (it applies when armed); an unknown one is denied and changes nothing. */
+static void set_mode(QzNode *n, const QzCommand *c)
+{
+    const float mode = c->param[1];
+    const bool custom = ((uint32_t)c->param[0] & MAV_MODE_FLAG_CUSTOM_MODE_ENABLED) != 0u;
+    if (custom && (mode == (float)QZ_FLIGHT_OPEN_LOOP || mode == (float)QZ_FLIGHT_STABILIZED ||
+                   mode == (float)QZ_FLIGHT_RATE)) {
+        n->flight_mode = (uint8_t)mode;
+        ack(n, c, MAV_RESULT_ACCEPTED);
+        return;
+    }
+    say(n, MAV_SEVERITY_WARNING, "Mode refused: unknown custom mode");
+    ack(n, c, MAV_RESULT_DENIED);
+}
+
 void qz_node_command(QzNode *n, const QzCommand *c, uint64_t time_us)
 {
     switch (c->command) {
@@ -215,6 +231,7 @@ void qz_node_command(QzNode *n, const QzCommand *c, uint64_t time_us)
         ack(n, c, MAV_RESULT_ACCEPTED);
         break;
     case MAV_CMD_DO_MOTOR_TEST: motor_test(n, c, time_us); break;
+    case MAV_CMD_DO_SET_MODE: set_mode(n, c); break;
     case MAV_CMD_PREFLIGHT_CALIBRATION: calibration(n, c, time_us); break;
     case MAV_CMD_REQUEST_MESSAGE: request_message(n, c, c->param[0]); break;
     case MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: request_message(n, c, (float)MAVLINK_MSG_ID_AUTOPILOT_VERSION); break;

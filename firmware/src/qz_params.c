@@ -63,13 +63,19 @@ typedef struct {
     VI(P "FS", s.adc_full_scale, CT_UINT, 3.0f, 65535.0f),                                         \
     VF(P "UNIT", s.reading_unit_rad_s, "", 1e-6f, 100.0f)
 
+/* One parameter per axis of a roll/pitch/yaw triple: NAME_R, NAME_P, NAME_Y. */
+#define CTL3(P, f, unit, lo, hi) \
+    VF(P "R", f[0], unit, lo, hi), VF(P "P", f[1], unit, lo, hi), VF(P "Y", f[2], unit, lo, hi)
+
 static const Entry kTable[] = {
     /* The rate gyros (cal_matrix in rad/s per reading unit, readings in deg/s by default). */
     SENSOR("CAL_GYRO_", gyro, "deg/s", "V/(deg/s)"),
     /* The accelerometers (readings and rates in m/s^2). */
     SENSOR("CAL_ACC_", acc, "m/s^2", "V/(m/s^2)"),
     /* ESC PWM (Table 2's per-motor limits). */
+    VI("ESC_PROTOCOL", esc.protocol, CT_ENUM, 0.0f, 2.0f),
     VF("ESC_RATE", esc.rate_hz, "Hz", 1.0f, 500.0f),
+    VF("ESC_OS_RATE", esc.oneshot_rate_hz, "Hz", 0.0f, 4000.0f),
     VF("ESC_STOP_DUTY", esc.stop_duty_pct, "%", 0.1f, 90.0f),
     VF("ESC_MIN_DUTY1", esc.min_duty_pct[0], "%", 0.1f, 90.0f),
     VF("ESC_MIN_DUTY2", esc.min_duty_pct[1], "%", 0.1f, 90.0f),
@@ -104,6 +110,19 @@ static const Entry kTable[] = {
     VF("MIX_MAX_THRUST", mixer.max_thrust_n, "N", 0.01f, 1000.0f),
     VI("MIX_AIRMODE", mixer.allow_collective_raise, CT_BOOL, 0.0f, 1.0f),
     VF("ARM_MAX_THR", arm_max_throttle, "", 0.0f, 1.0f),
+    /* The attitude and rate controller (qz_control, docs/control.md), roll/pitch/yaw. */
+    CTL3("CTL_ATT_P_", control.att_p, "1/s", 0.0f, 1000.0f),
+    CTL3("CTL_RATE_MAX_", control.rate_max_rad_s, "rad/s", 1e-3f, 100.0f),
+    CTL3("CTL_RATE_P_", control.rate_p, "N*m/(rad/s)", 0.0f, 100.0f),
+    CTL3("CTL_RATE_I_", control.rate_i, "N*m/rad", 0.0f, 1000.0f),
+    CTL3("CTL_RATE_D_", control.rate_d, "N*m/(rad/s^2)", 0.0f, 10.0f),
+    CTL3("CTL_RATE_FF_", control.rate_ff, "N*m/(rad/s)", 0.0f, 100.0f),
+    CTL3("CTL_I_MAX_", control.i_max_nm, "N*m", 0.0f, 100.0f),
+    VF("CTL_D_CUTOFF", control.d_cutoff_hz, "Hz", 0.1f, 1000.0f),
+    VF("CTL_MAX_TILT", control.max_tilt_rad, "rad", 1e-3f, 1.5707964f),
+    VF("CTL_YAW_RATE", control.stab_yaw_rate_rad_s, "rad/s", 1e-3f, 100.0f),
+    CTL3("CTL_ACRO_", control.acro_rate_rad_s, "rad/s", 1e-3f, 100.0f),
+    VF("MOT_THR_FAC", control.thrust_model_factor, "", 0.0f, 1.0f),
     /* Link-loss failsafe, motor test caps, telemetry rates. */
     LF("FS_LINK_TIMEOUT", failsafe_timeout_s, "s", 0.1f, 60.0f),
     LI("FS_LINK_ACTION", failsafe_action, CT_UINT, 0.0f, 1.0f),

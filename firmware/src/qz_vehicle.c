@@ -1,4 +1,4 @@
-/* One vehicle tick: IMU -> attitude -> open-loop collective -> mixer -> ESC (see qz_vehicle.h). */
+/* One vehicle tick: IMU -> attitude -> open loop or qz_control -> mixer -> ESC (see qz_vehicle.h). */
 #include "quetzal/qz_vehicle.h"
 
 #include <math.h>
@@ -18,6 +18,7 @@ QzVehicleSettings qz_vehicle_default_settings(void)
     s.timer_clock_hz = 1000000u;
     s.timer_max_counts = 0u;
     s.arm_max_throttle = 0.05f;
+    s.control = qz_control_default_settings();
     return s;
 }
 
@@ -26,6 +27,7 @@ QzStatus qz_vehicle_init(QzVehicle *v, const QzVehicleSettings *s)
     QzMixer mixer;
     QzPaperAttitude attitude;
     QzAhrs ahrs;
+    QzControl control;
     QzEscOutput probe;
     float idle[QZ_MOTOR_COUNT] = {0.0f, 0.0f, 0.0f, 0.0f};
     QzEuler level = {0.0f, 0.0f, 0.0f};
@@ -36,10 +38,17 @@ QzStatus qz_vehicle_init(QzVehicle *v, const QzVehicleSettings *s)
         qz_ahrs_init(&ahrs, &s->ahrs, 1.0f / s->imu_rate_hz) != QZ_OK ||
         qz_mixer_init(&mixer, &s->mixer) != QZ_OK ||
         qz_paper_attitude_init(&attitude, &s->attitude, level) != QZ_OK ||
-        qz_esc_output(&s->esc, false, idle, s->timer_clock_hz, s->timer_max_counts, &probe) != QZ_OK ||
-        !(s->arm_max_throttle >= 0.0f && s->arm_max_throttle <= 1.0f)) {
+        qz_esc_output_at(&s->esc, false, idle, s->imu_rate_hz, s->timer_clock_hz, s->timer_max_counts,
+                         &probe) != QZ_OK ||
+        !(s->arm_max_throttle >= 0.0f && s->arm_max_throttle <= 1.0f) ||
+        qz_control_check_settings(&s->control) != QZ_OK) {
         return QZ_ERR_ARG;
     }
+    /* The controller's filters need the loop well above their cut-off: at the paper's 10 Hz only
+     * OPEN_LOOP flies, and a closed-loop mode request is refused (reported each tick). */
+    v->control_available = qz_control_init(&control, &s->control, 1.0f / s->imu_rate_hz) == QZ_OK;
+    v->control = control;
+    v->mixer_saturation = 0u;
     v->settings = *s;
     v->mixer = mixer;
     v->attitude = attitude;
@@ -111,6 +120,65 @@ static void report_attitude(const QzVehicle *v, QzVehicleOutputs *out, uint32_t 
     }
 }
 
+/* The mode this tick flies: closed-loop modes need the controller and a converged estimate. */
+static uint8_t flight_mode(const QzVehicle *v, uint8_t requested, const QzVehicleOutputs *out, uint32_t *flags)
+{
+    if (requested == QZ_FLIGHT_OPEN_LOOP) {
+        return QZ_FLIGHT_OPEN_LOOP;
+    }
+    if ((requested == QZ_FLIGHT_STABILIZED || requested == QZ_FLIGHT_RATE) && v->control_available &&
+        out->attitude_converged) {
+        return requested;
+    }
+    *flags |= QZ_VEHICLE_MODE_REFUSED;
+    return QZ_FLIGHT_OPEN_LOOP;
+}
+
+/* Collective and torque -> mixer -> per-motor throttle. OPEN_LOOP is the paper's stand test (one
+ * speed command, no torque, thrust ~ throttle^2); the closed-loop modes run qz_control, whose
+ * thrust model maps the same throttle to the same collective when its factor is 1. */
+static void fly(QzVehicle *v, const QzVehicleInputs *in, float throttle, QzVehicleOutputs *out, uint32_t *flags)
+{
+    const QzControlSettings *cs = &v->settings.control;
+    const float full = (float)QZ_MOTOR_COUNT * v->settings.mixer.max_thrust_n;
+    out->mode = v->armed ? flight_mode(v, in->mode, out, flags) : QZ_FLIGHT_OPEN_LOOP;
+    out->rate_sp = (QzVec3){0.0f, 0.0f, 0.0f};
+    out->torque_nm = (QzVec3){0.0f, 0.0f, 0.0f};
+    float collective = 0.0f;
+    if (!v->armed) {
+        qz_control_reset(&v->control);
+        v->mixer_saturation = 0u;
+    } else if (out->mode == QZ_FLIGHT_OPEN_LOOP) {
+        collective = throttle * throttle * full;
+        qz_control_reset(&v->control); /* a switch to a closed-loop mode starts from rest */
+    } else {
+        QzVec3 rate = qz_vec3_sub(out->gyro.rate, out->gyro_bias);
+        out->rate_sp = out->mode == QZ_FLIGHT_STABILIZED
+                           ? qz_control_stabilized(&v->control, out->q, in->stick[0], in->stick[1], in->stick[2])
+                           : qz_control_rate_setpoint(cs, in->stick[0], in->stick[1], in->stick[2]);
+        QzRateOutput ro;
+        qz_control_rate(&v->control, out->rate_sp, rate, v->mixer_saturation, &ro);
+        out->torque_nm = ro.torque_nm;
+        collective = qz_thrust_for_throttle(throttle, cs->thrust_model_factor) * full;
+    }
+    qz_mixer_mix(&v->mixer, collective, out->torque_nm, &out->mix);
+    if (out->mix.flags != 0) {
+        *flags |= QZ_VEHICLE_MIXER_LIMITED;
+    }
+    v->mixer_saturation = qz_control_saturation(out->mix.flags);
+    if (!v->armed) {
+        for (int i = 0; i < QZ_MOTOR_COUNT; i++) {
+            out->motor_throttle[i] = 0.0f;
+        }
+    } else if (out->mode == QZ_FLIGHT_OPEN_LOOP) {
+        for (int i = 0; i < QZ_MOTOR_COUNT; i++) {
+            out->motor_throttle[i] = qz_throttle_from_fraction(out->mix.fraction[i]);
+        }
+    } else {
+        qz_control_motor_throttle(&out->mix, cs->thrust_model_factor, out->motor_throttle);
+    }
+}
+
 QzStatus qz_step(QzVehicle *v, const QzVehicleInputs *in, QzVehicleOutputs *out)
 {
     uint32_t flags = 0;
@@ -147,7 +215,6 @@ QzStatus qz_step(QzVehicle *v, const QzVehicleInputs *in, QzVehicleOutputs *out)
     }
     report_attitude(v, out, &flags);
 
-    /* Open loop, as the paper's stand test: one speed command to all motors, no torque. */
     float throttle = in->throttle;
     if (!isfinite(throttle)) {
         flags |= QZ_VEHICLE_THROTTLE_INVALID;
@@ -157,19 +224,9 @@ QzStatus qz_step(QzVehicle *v, const QzVehicleInputs *in, QzVehicleOutputs *out)
     throttle = throttle > 0.0f ? throttle : 0.0f;
     throttle = throttle < 1.0f ? throttle : 1.0f;
     flags |= update_arming(v, in->arm, throttle);
-
-    float full = (float)QZ_MOTOR_COUNT * v->settings.mixer.max_thrust_n;
-    float collective = v->armed ? throttle * throttle * full : 0.0f; /* thrust ~ throttle^2 */
-    QzVec3 no_torque = {0.0f, 0.0f, 0.0f};
-    qz_mixer_mix(&v->mixer, collective, no_torque, &out->mix);
-    if (out->mix.flags != 0) {
-        flags |= QZ_VEHICLE_MIXER_LIMITED;
-    }
-    for (int i = 0; i < QZ_MOTOR_COUNT; i++) {
-        out->motor_throttle[i] = v->armed ? qz_throttle_from_fraction(out->mix.fraction[i]) : 0.0f;
-    }
-    qz_esc_output(&v->settings.esc, v->armed, out->motor_throttle, v->settings.timer_clock_hz,
-                  v->settings.timer_max_counts, &out->esc);
+    fly(v, in, throttle, out, &flags);
+    qz_esc_output_at(&v->settings.esc, v->armed, out->motor_throttle, v->settings.imu_rate_hz,
+                     v->settings.timer_clock_hz, v->settings.timer_max_counts, &out->esc);
     out->armed = v->armed;
     out->flags = flags;
     return status;
@@ -184,7 +241,8 @@ QzStatus qz_vehicle_motor_test(const QzVehicle *v, int motor, float throttle, Qz
     t[motor] = throttle > 0.0f ? (throttle < 1.0f ? throttle : 1.0f) : 0.0f;
     QzEscOutput driven;
     const QzVehicleSettings *s = &v->settings;
-    if (qz_esc_output(&s->esc, true, t, s->timer_clock_hz, s->timer_max_counts, &driven) != QZ_OK) {
+    if (qz_esc_output_at(&s->esc, true, t, s->imu_rate_hz, s->timer_clock_hz, s->timer_max_counts,
+                         &driven) != QZ_OK) {
         return QZ_ERR_ARG;
     }
     /* Only the tested motor takes the armed pulse; the others keep qz_step's stop pulse. */

@@ -29,7 +29,9 @@ static QzVehicleInputs at_rest(uint64_t t_us)
                           {counts(0.0f), counts(0.0f), counts(0.0f)},
                           {acc_counts(0.0f), acc_counts(0.0f), acc_counts(-9.80665f)},
                           false,
-                          0.0f};
+                          0.0f,
+                          QZ_FLIGHT_OPEN_LOOP,
+                          {0.0f, 0.0f, 0.0f}};
     return in;
 }
 

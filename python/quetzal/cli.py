@@ -330,6 +330,7 @@ def _add_bench(sub) -> None:
     _add_bench_attitude(benches)
     _add_bench_calib(benches)
     _add_bench_link(benches)
+    _add_bench_control(benches)
 
 
 def _report(result, format_result, json_arg: str | None) -> None:
@@ -514,6 +515,23 @@ def _add_bench_link(sub) -> None:
         from quetzal.bench import link
 
         _report(link.run(steps=args.steps), link.format_result, args.json)
+        return 0
+
+    p.set_defaults(run=run)
+
+
+def _add_bench_control(sub) -> None:
+    p = sub.add_parser(
+        "control", help="the closed loop in the lockstep simulator: steps, a torque impulse, tethered hover",
+        description="STABILIZED at 1 kHz with the paper's calibrated gyros: 10 deg roll and pitch steps on the "
+                    "gimbal stand, a 0.05 N*m torque impulse of 0.1 s, and hover on a tether, per ESC output "
+                    "(50 Hz PWM, 400 Hz PWM, OneShot125), against issue 7's targets.")
+    p.add_argument("--json", metavar="FILE", help="also write the results as JSON to FILE ('-' for stdout only)")
+
+    def run(args) -> int:
+        from quetzal.bench import control
+
+        _report(control.run(), control.format_result, args.json)
         return 0
 
     p.set_defaults(run=run)

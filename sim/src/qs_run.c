@@ -1,6 +1,7 @@
 /* Firmware-in-the-loop lockstep runner (see qs_run.h). */
 #include "qzsim/qs_run.h"
 #include "qs_error.h"
+#include "qs_esc_pulse.h"
 #include "qs_script.h"
 
 #include <math.h>
@@ -120,18 +121,21 @@ int qs_run(QsScenario *sc, QsLog *log, char *err, size_t err_len)
         qs_imu_sample(&imu, sc->plant.s.omega_body_rad_s, sf, k == 0 ? 0.0 : dt, &sample);
 
         QzVehicleInputs in;
+        memset(&in, 0, sizeof in);
         in.time_us = qs_round_us(t); /* t <= 1e6 s: well inside its range */
         memcpy(in.gyro_counts, sample.gyro_counts, sizeof in.gyro_counts);
         memcpy(in.acc_counts, sample.acc_counts, sizeof in.acc_counts);
         in.arm = st.arm;
         in.throttle = (float)st.throttle;
+        in.mode = st.mode;
+        for (int i = 0; i < 3; i++) {
+            in.stick[i] = (float)st.stick[i];
+        }
         QzVehicleOutputs out;
         qz_step(&fw, &in, &out);
 
         double duty[QS_MOTORS];
-        for (int i = 0; i < QS_MOTORS; i++) {
-            duty[i] = (double)out.esc.duty_pct[i];
-        }
+        qs_esc_pulse_duty(&fw.settings.esc, &out.esc, duty);
         qs_plant_set_duty(&sc->plant, duty);
 
         if (until_log == 0) { /* k % every == 0, without a division per tick */

@@ -15,11 +15,19 @@ int qs_script_check(const QsCommand *commands, size_t n, char *err, size_t err_l
         if (!isfinite(c->t_s) || c->t_s < 0.0 || (i > 0 && c->t_s < commands[i - 1].t_s)) {
             return qs_fail(err, err_len, "command %zu: times must be finite, >= 0 and ascending", i);
         }
-        if ((int)c->kind < (int)QS_CMD_ARM || (int)c->kind > (int)QS_CMD_TEMPERATURE) {
+        if ((int)c->kind < (int)QS_CMD_ARM || (int)c->kind > (int)QS_CMD_STICKS) {
             return qs_fail(err, err_len, "command %zu: unknown kind %d", i, (int)c->kind);
         }
         if (c->kind == QS_CMD_MOTOR_EFFICIENCY && (c->index < 0 || c->index >= QS_MOTORS)) {
             return qs_fail(err, err_len, "command %zu: motor index %d is not 0..3", i, c->index);
+        }
+        if (c->kind == QS_CMD_MODE && c->index != QZ_FLIGHT_OPEN_LOOP && c->index != QZ_FLIGHT_STABILIZED &&
+            c->index != QZ_FLIGHT_RATE) {
+            return qs_fail(err, err_len, "command %zu: flight mode %d is not 0, 3 or 4", i, c->index);
+        }
+        if (c->kind == QS_CMD_STICKS && !(fabs(c->value[0]) <= 1.0 && fabs(c->value[1]) <= 1.0 &&
+                                          fabs(c->value[2]) <= 1.0)) {
+            return qs_fail(err, err_len, "command %zu: sticks must be in [-1, 1]", i);
         }
         if (c->kind == QS_CMD_SENSOR_FAULT && (c->index < 0 || c->index > 5)) {
             return qs_fail(err, err_len, "command %zu: sensor axis index %d is not 0..5", i, c->index);
@@ -64,6 +72,12 @@ void qs_script_play(QsScript *st, const QsCommand *commands, size_t n, double t,
             break;
         case QS_CMD_TEMPERATURE:
             imu->params.temperature_c = c->value[0];
+            break;
+        case QS_CMD_MODE:
+            st->mode = (uint8_t)c->index;
+            break;
+        case QS_CMD_STICKS:
+            memcpy(st->stick, c->value, sizeof st->stick);
             break;
         }
     }

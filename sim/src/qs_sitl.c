@@ -1,6 +1,7 @@
 /* Externally stepped software in the loop (see qs_sitl.h). */
 #include "qzsim/qs_sitl.h"
 #include "qs_error.h"
+#include "qs_esc_pulse.h"
 #include "qs_script.h"
 
 #include <math.h>
@@ -23,6 +24,14 @@ int qs_sitl_init(QsSitl *sitl, const QsScenario *sc, const QzParamStore *store, 
     const double rate_hz = (double)sitl->node.vehicle.settings.imu_rate_hz;
     if (!(rate_hz > 0.0 && rate_hz <= 100000.0)) {
         return qs_fail(err, err_len, "the firmware's IMU rate %g Hz is not in (0, 100000]", rate_hz);
+    }
+    /* The plant's ESCs latch at the frame rate the firmware's parameters give (they may differ from
+     * the scenario's [firmware.esc]), so the plant is re-derived from the scenario's parameters. */
+    QsVehicleParams vp = sc->plant.vehicle;
+    vp.esc_rate_hz = (double)qz_esc_frame_rate_hz(&sitl->node.vehicle.settings.esc, (float)rate_hz);
+    if (vp.esc_rate_hz != sc->plant.vehicle.esc_rate_hz &&
+        qs_plant_init(&sitl->plant, &vp, &sc->plant.mount, sc->plant.max_step_s, err, err_len) != 0) {
+        return -1;
     }
     QsImuParams imu = sc->imu;
     imu.sample_rate_hz = rate_hz; /* one IMU sample per tick */
@@ -62,9 +71,7 @@ static void tick(QsSitl *s, const uint8_t *rx, size_t rx_len, uint8_t *tx, size_
     *tx_len = s->last.tx_len <= tx_capacity ? s->last.tx_len : tx_capacity;
 
     double duty[QS_MOTORS];
-    for (int i = 0; i < QS_MOTORS; i++) {
-        duty[i] = (double)s->last.vehicle.esc.duty_pct[i];
-    }
+    qs_esc_pulse_duty(&s->node.vehicle.settings.esc, &s->last.vehicle.esc, duty);
     qs_plant_set_duty(&s->plant, duty);
     qs_plant_step(&s->plant, s->dt_s);
     s->ticks++;

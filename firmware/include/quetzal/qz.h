@@ -9,6 +9,7 @@
 #include "qz_ahrs.h"
 #include "qz_gyro.h"
 #include "qz_mixer.h"
+#include "qz_control.h"
 #include "qz_esc.h"
 #include "qz_airframe.h"
 #include "qz_supervisor.h"

@@ -94,6 +94,7 @@ typedef struct {
     QzLinkSettings link_settings; /* derived from params with the vehicle settings */
     QzGyroCalibration gyro_cal;   /* while calibrate_gyro_pending */
     float stick_x, stick_y, stick_r; /* MANUAL_CONTROL x, y, r in [-1, 1], for the attitude controller */
+    uint8_t flight_mode;          /* QzFlightMode set by MAV_CMD_DO_SET_MODE (OPEN_LOOP at boot) */
     uint64_t boot_us;             /* time of the first tick (time_boot_ms counts from it) */
     bool has_boot;
     bool was_armed;               /* armed after the previous tick (arm/disarm STATUSTEXT) */

@@ -5,8 +5,9 @@
  *   gyro and accelerometer ADC counts -> qz_gyro (calibrated rates, specific force)
  *                   -> attitude: qz_ahrs (Quetzal's estimator, the default) or
  *                      qz_paper_attitude (the paper's RK4 on (1.9), gyro only)
- *                   -> open-loop collective (the ground station's speed command)
- *                   -> qz_mixer -> qz_esc (PWM pulses)
+ *                   -> OPEN_LOOP: the ground station's speed command to all motors (the paper);
+ *                      STABILIZED / RATE: sticks -> qz_control (attitude -> rate PID -> torque)
+ *                   -> qz_mixer -> thrust linearisation -> qz_esc (pulses)
  *
  * The port owns the QzVehicle instance and calls qz_step once per gyro
  * sample with the time of that sample. Nothing here reads a clock.
@@ -18,6 +19,7 @@
 #include <stdint.h>
 #include "qz_ahrs.h"
 #include "qz_airframe.h"
+#include "qz_control.h"
 #include "qz_esc.h"
 #include "qz_gyro.h"
 #include "qz_math.h"
@@ -29,6 +31,14 @@ typedef enum {
     QZ_ESTIMATOR_QUETZAL = 0,     /* gyro + accelerometer, qz_ahrs */
     QZ_ESTIMATOR_PAPER = 1        /* gyro only, RK4 on (1.9), as the paper */
 } QzEstimator;
+
+/* Flight modes (reported in HEARTBEAT custom_mode; docs/modes.md). The values leave room for the
+ * node's own states (motor test 1, calibrating 2). */
+typedef enum {
+    QZ_FLIGHT_OPEN_LOOP = 0,      /* the paper's speed command: one collective, no feedback */
+    QZ_FLIGHT_STABILIZED = 3,     /* sticks -> roll/pitch angles and yaw rate, collective throttle */
+    QZ_FLIGHT_RATE = 4            /* sticks -> body rates, collective throttle */
+} QzFlightMode;
 
 typedef struct {
     QzAirframe airframe;
@@ -43,6 +53,7 @@ typedef struct {
     uint32_t timer_clock_hz;      /* PWM timer tick rate, Hz */
     uint32_t timer_max_counts;    /* largest timer period, counts (0: no limit) */
     float arm_max_throttle;       /* arming is refused above this throttle, [0, 1] */
+    QzControlSettings control;    /* STABILIZED and RATE (needs imu_rate_hz above twice its D cut-off) */
 } QzVehicleSettings;
 
 typedef struct {
@@ -53,6 +64,8 @@ typedef struct {
     uint16_t acc_counts[3];       /* raw accelerometer ADC counts, x y z */
     bool arm;                     /* ground station: true = motors on, false = off */
     float throttle;               /* ground station speed command, [0, 1] to all motors */
+    uint8_t mode;                 /* QzFlightMode; an unknown or unavailable mode flies OPEN_LOOP */
+    float stick[3];               /* roll, pitch, yaw sticks in [-1, 1] (STABILIZED, RATE) */
 } QzVehicleInputs;
 
 typedef enum {
@@ -65,7 +78,8 @@ typedef enum {
     QZ_VEHICLE_THROTTLE_INVALID = 16,/* the throttle command was not finite; treated as 0 */
     QZ_VEHICLE_MIXER_LIMITED = 32,  /* the mixer had to move collective or limit torque */
     QZ_VEHICLE_ACC_SATURATED = 64,  /* an accelerometer axis is at an ADC rail */
-    QZ_VEHICLE_SAMPLE_REJECTED = 128 /* the estimator did not use this gyro or accelerometer sample */
+    QZ_VEHICLE_SAMPLE_REJECTED = 128,/* the estimator did not use this gyro or accelerometer sample */
+    QZ_VEHICLE_MODE_REFUSED = 256   /* the requested mode is unknown or unavailable: OPEN_LOOP flown */
 } QzVehicleFlags;
 
 typedef struct {
@@ -80,6 +94,9 @@ typedef struct {
     float motor_throttle[QZ_MOTOR_COUNT]; /* throttle sent to each ESC, [0, 1] */
     QzEscOutput esc;              /* PWM pulses */
     bool armed;
+    uint8_t mode;                 /* QzFlightMode flown this tick */
+    QzVec3 rate_sp;               /* body-rate setpoint, rad/s (closed-loop modes; 0 otherwise) */
+    QzVec3 torque_nm;             /* torque demand to the mixer, N*m */
     uint32_t flags;               /* QzVehicleFlags of this tick */
 } QzVehicleOutputs;
 
@@ -88,6 +105,9 @@ typedef struct {
     QzPaperAttitude attitude;
     QzAhrs ahrs;
     QzMixer mixer;
+    QzControl control;
+    bool control_available;       /* the loop rate allows the controller (see settings.control) */
+    uint8_t mixer_saturation;     /* QZ_CONTROL_SAT_* of the last tick, for anti-windup */
     uint64_t last_time_us;
     bool has_time;
     bool armed;

@@ -84,7 +84,7 @@ int main(void)
     QzVehicleSettings vs = qz_vehicle_default_settings();
     QzVehicle v;
     qz_vehicle_init(&v, &vs);
-    QzVehicleInputs in = {0u, {420u, 418u, 419u}, {512u, 511u, 202u}, true, 0.0f};
+    QzVehicleInputs in = {0u, {420u, 418u, 419u}, {512u, 511u, 202u}, true, 0.0f, QZ_FLIGHT_OPEN_LOOP, {0.0f, 0.0f, 0.0f}};
     QzVehicleOutputs out;
     qz_step(&v, &in, &out);
     in.throttle = 0.4f;
@@ -97,6 +97,47 @@ int main(void)
     t1 = now();
     sink += out.esc.duty_pct[0];
     double tick_insn = per_count * (double)elapsed(t0, t1) / N;
+
+    /* The controller (qz_control): STABILIZED's attitude loop and the rate PID at 1 kHz, then the
+     * mixer, the thrust linearisation and the ESC pulses, with the attitude and rate moving. */
+    QzControlSettings cs = qz_control_default_settings();
+    QzControl ctl;
+    qz_control_init(&ctl, &cs, 0.001f);
+    QzMixerSettings mxs = qz_mixer_default_settings();
+    QzMixer mixer;
+    qz_mixer_init(&mixer, &mxs);
+    QzEscSettings escs = qz_esc_default_settings();
+    escs.protocol = QZ_ESC_ONESHOT125;
+    QzQuat qa = qz_quat_from_rotvec((QzVec3){0.05f, -0.03f, 0.4f});
+    QzVec3 w = {0.1f, -0.2f, 0.05f}, rate_sp = {0.0f, 0.0f, 0.0f};
+    QzRateOutput ro;
+    t0 = now();
+    for (int i = 0; i < N; i++) {
+        qa.x = 0.025f + 1e-6f * (float)i;
+        rate_sp = qz_control_stabilized(&ctl, qa, 0.3f, -0.1f, 0.05f);
+    }
+    t1 = now();
+    double stab_insn = per_count * (double)elapsed(t0, t1) / N;
+    t0 = now();
+    for (int i = 0; i < N; i++) {
+        w.x = 0.1f + 1e-5f * (float)i;
+        qz_control_rate(&ctl, rate_sp, w, 0u, &ro);
+    }
+    t1 = now();
+    double rate_insn = per_count * (double)elapsed(t0, t1) / N;
+    QzMixerOutput mo;
+    QzEscOutput eo;
+    float thr[QZ_MOTOR_COUNT];
+    t0 = now();
+    for (int i = 0; i < N; i++) {
+        ro.torque_nm.x = 0.01f + 1e-6f * (float)i;
+        qz_mixer_mix(&mixer, 3.9f, ro.torque_nm, &mo);
+        qz_control_motor_throttle(&mo, cs.thrust_model_factor, thr);
+        qz_esc_output_at(&escs, true, thr, 1000.0f, 8000000u, 0u, &eo);
+    }
+    t1 = now();
+    double out_insn = per_count * (double)elapsed(t0, t1) / N;
+    sink += eo.pulse_us[0] + ro.torque_nm.y;
 
     /* The node tick (link + vehicle), with nothing received and with one MANUAL_CONTROL per tick;
      * it sends its due telemetry either way (the default SR_* rates at 10 Hz ticks). */
@@ -135,6 +176,10 @@ int main(void)
     printf("  qz_node_step, no rx       %7.0f  (vehicle tick + link, telemetry at the SR_* rates)\n", node_insn[0]);
     printf("  qz_node_step, MANUAL_CTRL %7.0f  (one %u-byte frame parsed and handled per tick)\n", node_insn[1],
            (unsigned)frame_len);
+    printf("  qz_control_update         %7.0f  (qz_control_stabilized %.0f + qz_control_rate %.0f)\n",
+           stab_insn + rate_insn, stab_insn, rate_insn);
+    printf("  mixer + thrust lin. + ESC %7.0f  (qz_mixer_mix, qz_control_motor_throttle, OneShot125)\n",
+           out_insn);
     printf("state: QzAhrs %u bytes, QzVehicle %u bytes, QzNode %u bytes\n", (unsigned)sizeof(QzAhrs),
            (unsigned)sizeof(QzVehicle), (unsigned)sizeof(QzNode));
     return 0;

@@ -7,10 +7,12 @@ a header change that adds or renames a field shows up here.
 
 from __future__ import annotations
 
-from quetzal.sim.schema import choice, fraction, integer, nonneg, positive, real, refused, table
+from quetzal.sim.schema import Key, choice, fraction, integer, nonneg, positive, real, refused, table
 
 MOUNT_KINDS = ("free", "gimbal", "tether", "rate_table")
-COMMANDS = ("arm", "disarm", "throttle", "force", "torque", "motor_efficiency", "sensor_fault", "temperature")
+COMMANDS = ("arm", "disarm", "throttle", "force", "torque", "motor_efficiency", "sensor_fault", "temperature",
+            "mode", "sticks")
+MODES = {"open_loop": 0, "stabilized": 3, "rate": 4}  # QzFlightMode
 FAULTS = ("none", "stuck", "rail_high", "rail_low", "nan")  # in QsFault order
 SENSORS = ("gyro", "acc")
 AXES = ("x", "y", "z")
@@ -122,7 +124,9 @@ FIRMWARE = table(
 )
 ATTITUDE = table(positive("step_s", high=10.0), choice("rates", hold=0, linear=1), positive("max_dt_s"))
 ESC = table(
+    choice("protocol", pwm=0, pwm400=1, oneshot125=2),
     positive("rate_hz", high=500.0),
+    nonneg("oneshot_rate_hz", high=4000.0),
     positive("stop_duty_pct", high=100.0),
     positive("min_duty_pct", (4,), high=100.0),
     positive("max_duty_pct", (4,), high=100.0),
@@ -166,6 +170,22 @@ AHRS = table(
     nonneg("latency_s", high=0.1),
 )
 
+# QzControlSettings: [firmware.control] (docs/control.md)
+CONTROL = table(
+    nonneg("att_p", (3,)),
+    positive("rate_max_rad_s", (3,)),
+    nonneg("rate_p", (3,)),
+    nonneg("rate_i", (3,)),
+    nonneg("rate_d", (3,)),
+    nonneg("rate_ff", (3,)),
+    nonneg("i_max_nm", (3,)),
+    positive("d_cutoff_hz"),
+    positive("max_tilt_rad", high=1.5707964),
+    positive("stab_yaw_rate_rad_s"),
+    positive("acro_rate_rad_s", (3,)),
+    fraction("thrust_model_factor"),
+)
+
 # [[script]]: the keys each command takes beyond t_s and cmd (required ones first).
 SCRIPT_VALUE = {
     "throttle": fraction("value"),
@@ -173,6 +193,7 @@ SCRIPT_VALUE = {
     "torque": real("value", (3,)),
     "motor_efficiency": fraction("value"),
     "temperature": real("value"),
+    "sticks": Key("value", (3,), -1.0, 1.0),
 }
 SCRIPT_KEYS = {
     "arm": ((), ()),
@@ -183,7 +204,9 @@ SCRIPT_KEYS = {
     "motor_efficiency": (("motor", "value"), ("duration_s",)),
     "sensor_fault": (("sensor", "axis", "fault"), ("duration_s",)),
     "temperature": (("value",), ()),
+    "mode": (("mode",), ()),
+    "sticks": (("value",), ()),
 }
 SCRIPT_COMMON = table(nonneg("t_s"), positive("duration_s"), integer("motor", 1, 4),
                       choice("sensor", gyro=0, acc=1), choice("axis", x=0, y=1, z=2),
-                      choice("fault", **{name: i for i, name in enumerate(FAULTS)}))
+                      choice("fault", **{name: i for i, name in enumerate(FAULTS)}), choice("mode", **MODES))

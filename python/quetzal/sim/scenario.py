@@ -46,6 +46,7 @@ class Command:
     sensor: str | None = None
     axis: str | None = None
     fault: str | None = None
+    mode: str | None = None
     duration_s: float | None = None  # None: until the end of the run (force, torque) or for good
 
 
@@ -76,6 +77,7 @@ class Firmware:
     gyro: Mapping[str, Any] = _empty()
     acc: Mapping[str, Any] = _empty()
     ahrs: Mapping[str, Any] = _empty()
+    control: Mapping[str, Any] = _empty()
 
 
 @dataclass(frozen=True)
@@ -161,7 +163,7 @@ def _parse(data, source, text, default_name) -> Scenario:
 
 
 def _firmware(data) -> Firmware:
-    top = section(data, "firmware", K.FIRMWARE, extra=("attitude", "esc", "gyro", "acc", "ahrs"))
+    top = section(data, "firmware", K.FIRMWARE, extra=("attitude", "esc", "gyro", "acc", "ahrs", "control"))
     gyro = section(data.get("gyro", {}), "firmware.gyro", K.GYRO)
     if ("m" in gyro) != ("b" in gyro):
         raise Bad("firmware.gyro." + ("b" if "m" in gyro else "m"), "the paper's fit needs both m and b")
@@ -174,7 +176,8 @@ def _firmware(data) -> Firmware:
                     attitude=_frozen(section(data.get("attitude", {}), "firmware.attitude", K.ATTITUDE)),
                     esc=_frozen(section(data.get("esc", {}), "firmware.esc", K.ESC)), gyro=_frozen(gyro),
                     acc=_frozen(section(data.get("acc", {}), "firmware.acc", K.ACC)),
-                    ahrs=_frozen(section(data.get("ahrs", {}), "firmware.ahrs", K.AHRS)))
+                    ahrs=_frozen(section(data.get("ahrs", {}), "firmware.ahrs", K.AHRS)),
+                    control=_frozen(section(data.get("control", {}), "firmware.control", K.CONTROL)))
 
 
 def _mount(data) -> Mount:
@@ -248,7 +251,7 @@ def _script(entries, duration_s: float) -> tuple:
             path = f"{where}.{key}"
             if key == "value":
                 got[key] = value_of(K.SCRIPT_VALUE[cmd], value, path)
-            elif key in ("sensor", "axis", "fault"):
+            elif key in ("sensor", "axis", "fault", "mode"):
                 value_of(K.SCRIPT_COMMON[key], value, path)  # checked; the name itself is kept
                 got[key] = value
             elif key != "cmd":

@@ -24,7 +24,8 @@ MOUNT_KIND_C = {"free": "QS_MOUNT_FREE", "gimbal": "QS_MOUNT_GIMBAL", "tether": 
                 "rate_table": "QS_MOUNT_RATE_TABLE"}
 COMMAND_C = {"arm": "QS_CMD_ARM", "disarm": "QS_CMD_ARM", "throttle": "QS_CMD_THROTTLE", "force": "QS_CMD_FORCE",
              "torque": "QS_CMD_TORQUE", "motor_efficiency": "QS_CMD_MOTOR_EFFICIENCY",
-             "sensor_fault": "QS_CMD_SENSOR_FAULT", "temperature": "QS_CMD_TEMPERATURE"}
+             "sensor_fault": "QS_CMD_SENSOR_FAULT", "temperature": "QS_CMD_TEMPERATURE", "mode": "QS_CMD_MODE",
+             "sticks": "QS_CMD_STICKS"}
 
 
 @dataclass(frozen=True)
@@ -72,7 +73,11 @@ def vehicle_params(sc: Scenario):
     lib.qs_vehicle_default_params(v)
     for name, value in sc.airframe.items():
         assign(v, name, value)
-    v.esc_rate_hz = sc.firmware.esc.get("rate_hz", lib.qz_esc_default_settings().rate_hz)
+    # The simulated ESCs latch at the firmware's frame rate (PWM rate_hz, or OneShot125's).
+    esc = ffi.new("QzEscSettings *", lib.qz_esc_default_settings())
+    for name, value in sc.firmware.esc.items():
+        assign(esc[0], name, value)
+    v.esc_rate_hz = lib.qz_esc_frame_rate_hz(esc, sc.firmware.rate_hz) or esc.rate_hz
     return v
 
 
@@ -112,6 +117,8 @@ def firmware_settings(sc: Scenario):
         assign(s.acc, name, value)
     for name, value in fw.ahrs.items():
         assign(s.ahrs, name, value)
+    for name, value in fw.control.items():
+        assign(s.control, name, value)
     s.imu_rate_hz = fw.rate_hz
     for name, value in fw.gyro.items():
         if name not in ("m", "b"):
@@ -124,7 +131,8 @@ def firmware_settings(sc: Scenario):
     checks = (("firmware.gyro", lib.qz_gyro_check_settings, "QzGyroSettings *", s.gyro),
               ("firmware.attitude", lib.qz_paper_attitude_check_settings, "QzPaperAttitudeSettings *", s.attitude),
               ("firmware.acc", lib.qz_gyro_check_settings, "QzGyroSettings *", s.acc),
-              ("firmware.esc", lib.qz_esc_check_settings, "QzEscSettings *", s.esc))
+              ("firmware.esc", lib.qz_esc_check_settings, "QzEscSettings *", s.esc),
+              ("firmware.control", lib.qz_control_check_settings, "QzControlSettings *", s.control))
     for where, check, ctype, value in checks:
         if check(ffi.new(ctype, value)) != lib.QZ_OK:
             raise ScenarioError(sc.source, where, f"the firmware refuses these settings ({check.__name__}); "
@@ -162,6 +170,8 @@ def commands(sc: Scenario, vehicle) -> list[tuple]:
             index = c.motor - 1
             undo = [efficiency[index]]
             efficiency[index] = value[0]
+        elif c.cmd == "mode":
+            index = K.MODES[c.mode]
         elif c.cmd == "sensor_fault":
             index = 3 * K.SENSORS.index(c.sensor) + K.AXES.index(c.axis)
             value, undo = [float(K.FAULTS.index(c.fault))], [float(lib.QS_FAULT_NONE)]

@@ -27,7 +27,9 @@ typedef enum {
     QS_CMD_TORQUE = 3,          /* value[0..2]: extra torque, N*m, body, for duration_s */
     QS_CMD_MOTOR_EFFICIENCY = 4,/* index: motor 0..3; value[0]: efficiency 0..1 from now on */
     QS_CMD_SENSOR_FAULT = 5,    /* index: sensor*3 + axis (gyro 0-2, acc 3-5); value[0]: QsFault */
-    QS_CMD_TEMPERATURE = 6      /* value[0]: IMU temperature, deg C, from now on */
+    QS_CMD_TEMPERATURE = 6,     /* value[0]: IMU temperature, deg C, from now on */
+    QS_CMD_MODE = 7,            /* index: QzFlightMode from now on */
+    QS_CMD_STICKS = 8           /* value[0..2]: roll, pitch, yaw sticks in [-1, 1] from now on */
 } QsCommandKind;
 
 typedef struct {
@@ -56,6 +58,8 @@ typedef struct {
     size_t next;                  /* next command to play */
     bool arm;
     double throttle;
+    uint8_t mode;                 /* QzFlightMode */
+    double stick[3];              /* roll, pitch, yaw sticks */
     double force_until_s, torque_until_s;
     double force_ned[3], torque_body[3];
 } QsScript;

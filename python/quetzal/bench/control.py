@@ -1,0 +1,167 @@
+"""``quetzal bench control``: the closed loop in the lockstep simulator, against issue 7's targets.
+
+Every case is one ``qs_run`` of the real vehicle tick at 1 kHz with the paper's gyros calibrated
+((1.10)-(1.12), as after the rate-table calibration) and the simulator's default sensor noise:
+
+* steps: on the gimbal stand, STABILIZED at a collective of 0.35, a 10 deg roll (then pitch) stick
+  step; metrics from the *true* attitude change relative to the trim just before the step, so an
+  estimator offset is not counted as a control error: rise time 10-90 %, overshoot, 2 % settling
+  (the last time outside +-2 % of the step), steady-state error (mean of the last 0.5 s);
+* impulse: a 0.05 N*m roll torque for 0.1 s while holding level; the time until the attitude is back
+  within 2 deg of the trim and stays there;
+* hover: free flight on a 1 m tether (slack in hover), STABILIZED at hover throttle; tilt RMS over
+  the last 10 s.
+Each is run per ESC output (the paper's 50 Hz PWM, 400 Hz PWM, OneShot125 once per tick); figures
+for reading, never asserted. One seeded run per case: the sensor noise alone moves a single run by
+0.1-0.17 deg (docs/control.md), about the 2 % band of a 10 deg step.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["run", "format_result", "ControlBench", "step_metrics"]
+
+TARGETS = {"rise_s": 0.15, "overshoot_pct": 10.0, "settle_s": 0.4, "ss_error_deg": 0.3, "impulse_recover_s": 0.5,
+           "hover_rms_deg": 1.0}
+ESC_CASES = {"PWM 50 Hz (paper)": {"protocol": "pwm", "rate_hz": 50.0}, "PWM 400 Hz": {"protocol": "pwm400"},
+             "OneShot125, 1 kHz": {"protocol": "oneshot125"}}
+STEP_DEG = 10.0
+T_ARM, T_THROTTLE, T_STEP, T_END = 7.0, 7.2, 10.0, 13.0
+PAPER_GYRO = {"m": [0.64, 0.63, 0.627], "b": [0.273, -0.090, 9.045]}
+
+
+@dataclass(frozen=True)
+class Step:
+    esc: str
+    axis: str
+    rise_s: float
+    overshoot_pct: float
+    settle_s: float
+    ss_error_deg: float
+
+
+@dataclass(frozen=True)
+class Impulse:
+    esc: str
+    peak_deg: float
+    recover_s: float
+
+
+@dataclass(frozen=True)
+class Hover:
+    esc: str
+    tilt_rms_deg: float
+    tilt_max_deg: float
+    height_m: float
+
+
+@dataclass(frozen=True)
+class ControlBench:
+    steps: tuple
+    impulses: tuple
+    hovers: tuple
+    targets: dict
+
+
+def _scenario(esc: dict, script: list, mount: dict, duration_s: float, throttle: float = 0.35):
+    from quetzal.sim.scenario import parse_scenario
+
+    base = [{"t_s": 0.5, "cmd": "mode", "mode": "stabilized"}, {"t_s": T_ARM, "cmd": "arm"},
+            {"t_s": T_THROTTLE, "cmd": "throttle", "value": throttle}]
+    return parse_scenario({
+        "scenario": {"name": "bench-control", "duration_s": duration_s, "seed": 11, "log_rate_hz": 1000.0},
+        "airframe": {"esc_start_duty_pct": 5.2, "esc_full_duty_pct": 7.6},
+        "mount": mount,
+        "firmware": {"rate_hz": 1000.0, "esc": {**esc, "min_duty_pct": [5.4] * 4, "max_duty_pct": [7.6] * 4},
+                     "gyro": PAPER_GYRO},
+        "script": base + script})
+
+
+def _roll_pitch_deg(q: np.ndarray) -> np.ndarray:
+    """(N, 2) roll and pitch, 3-2-1 order, deg, from body-to-NED [w, x, y, z]."""
+    w, x, y, z = q.T
+    roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
+    return np.degrees(np.stack([roll, pitch], axis=1))
+
+
+def step_metrics(t: np.ndarray, y: np.ndarray, t_step: float, size: float) -> tuple[float, float, float, float]:
+    """(rise 10-90 % s, overshoot %, 2 % settling s, steady-state error) of y's change from its value at t_step."""
+    after = t >= t_step
+    tt, dy = t[after] - t_step, (y[after] - y[after][0]) / size
+    rise = tt[np.argmax(dy >= 0.9)] - tt[np.argmax(dy >= 0.1)] if np.any(dy >= 0.9) else float("inf")
+    overshoot = max(0.0, float(dy.max()) - 1.0) * 100.0
+    outside = np.nonzero(np.abs(dy - 1.0) > 0.02)[0]
+    settle = float(tt[outside[-1]]) if len(outside) and outside[-1] + 1 < len(tt) else (
+        float("inf") if len(outside) else 0.0)
+    final = tt >= tt[-1] - 0.5
+    return float(rise), overshoot, settle, float(abs(np.mean(dy[final]) - 1.0) * abs(size))
+
+
+def steps(esc_name: str, esc: dict) -> list[Step]:
+    from quetzal import sim
+
+    out = []
+    for axis, stick in (("roll", [STEP_DEG / 30.0, 0.0, 0.0]), ("pitch", [0.0, STEP_DEG / 30.0, 0.0])):
+        log = sim.run(_scenario(esc, [{"t_s": T_STEP, "cmd": "sticks", "value": stick}],
+                                {"kind": "gimbal", "roll_limit_deg": 30.0, "pitch_limit_deg": 30.0}, T_END))
+        y = _roll_pitch_deg(np.asarray(log.q))[:, 0 if axis == "roll" else 1]
+        out.append(Step(esc_name, axis, *step_metrics(np.asarray(log.t), y, T_STEP, STEP_DEG)))
+    return out
+
+
+def impulse(esc_name: str, esc: dict) -> Impulse:
+    from quetzal import sim
+
+    log = sim.run(_scenario(esc, [{"t_s": T_STEP, "cmd": "torque", "value": [0.05, 0.0, 0.0], "duration_s": 0.1}],
+                            {"kind": "gimbal", "roll_limit_deg": 30.0, "pitch_limit_deg": 30.0}, T_END))
+    t, rp = np.asarray(log.t), _roll_pitch_deg(np.asarray(log.q))
+    trim = rp[np.searchsorted(t, T_STEP)]
+    err = np.hypot(*(rp - trim).T)
+    after = t >= T_STEP
+    outside = np.nonzero(after & (err > 2.0))[0]
+    recover = float(t[outside[-1]] - T_STEP) if len(outside) else 0.0
+    return Impulse(esc_name, float(err[after].max()), recover)
+
+
+def hover(esc_name: str, esc: dict) -> Hover:
+    from quetzal import sim
+
+    log = sim.run(_scenario(esc, [], {"kind": "tether", "tether_length_m": 1.0}, 30.0, throttle=0.30))
+    t, q = np.asarray(log.t), np.asarray(log.q)
+    last = t >= t[-1] - 10.0
+    tilt = np.degrees(np.arccos(np.clip(1 - 2 * (q[:, 1] ** 2 + q[:, 2] ** 2), -1.0, 1.0)))
+    return Hover(esc_name, float(np.sqrt(np.mean(tilt[last] ** 2))), float(tilt[last].max()),
+                 float(-np.asarray(log.pos)[last, 2].mean()))
+
+
+def run() -> ControlBench:
+    st, im, ho = [], [], []
+    for name, esc in ESC_CASES.items():
+        st += steps(name, esc)
+        im.append(impulse(name, esc))
+        ho.append(hover(name, esc))
+    return ControlBench(tuple(st), tuple(im), tuple(ho), TARGETS)
+
+
+def format_result(r: ControlBench, text_table) -> str:
+    T = r.targets
+    out = ["quetzal bench control: lockstep, gimbal stand, STABILIZED, 1 kHz firmware, 10 deg stick steps "
+           "(true attitude change from trim)",
+           text_table(["ESC output", "axis", "rise s", "overshoot %", "2 % settle s", "ss error deg"],
+                      [[s.esc, s.axis, f"{s.rise_s:.3f}", f"{s.overshoot_pct:.1f}", f"{s.settle_s:.3f}",
+                        f"{s.ss_error_deg:.3f}"] for s in r.steps]
+                      + [["target", "", f"<= {T['rise_s']}", f"<= {T['overshoot_pct']}", f"<= {T['settle_s']}",
+                          f"<= {T['ss_error_deg']}"]]),
+           "", "0.05 N*m roll torque for 0.1 s while holding level: back within 2 deg",
+           text_table(["ESC output", "peak deg", "recovered after s"],
+                      [[i.esc, f"{i.peak_deg:.2f}", f"{i.recover_s:.3f}"] for i in r.impulses]
+                      + [["target", "", f"<= {T['impulse_recover_s']}"]]),
+           "", "hover on a 1 m tether (last 10 s of 30)",
+           text_table(["ESC output", "tilt RMS deg", "tilt max deg", "height m"],
+                      [[h.esc, f"{h.tilt_rms_deg:.2f}", f"{h.tilt_max_deg:.2f}", f"{h.height_m:.2f}"]
+                       for h in r.hovers] + [["target", f"<= {T['hover_rms_deg']}", "", ""]])]
+    return "\n".join(out)
