@@ -17,8 +17,10 @@ static bool param_value(QzTxContext *c, size_t index)
     if (!qz_link_room(c->l, c->tx, MAVLINK_MSG_ID_PARAM_VALUE_LEN)) {
         return false;
     }
-    char id[MAVLINK_MSG_PARAM_VALUE_FIELD_PARAM_ID_LEN] = {0}; /* the packer reads all 16 */
-    strncpy(id, info.name, sizeof id);
+    /* MAVLink's param_id is 16 bytes, NUL-terminated only when shorter: copy at most 16. */
+    char id[MAVLINK_MSG_PARAM_VALUE_FIELD_PARAM_ID_LEN] = {0};
+    size_t len = strlen(info.name);
+    memcpy(id, info.name, len < sizeof id ? len : sizeof id);
     /* INT32 values are sent C-cast (the float holds the integer), as AUTOPILOT_VERSION says. */
     uint8_t type = info.type == QZ_PARAM_INT32 ? MAV_PARAM_TYPE_INT32 : MAV_PARAM_TYPE_REAL32;
     mavlink_msg_param_value_pack_status(c->l->system_id, QZ_COMPONENT_ID, &c->l->tx_status, &c->l->tx_msg,
