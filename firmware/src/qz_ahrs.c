@@ -53,6 +53,7 @@ QzStatus qz_ahrs_init(QzAhrs *a, const QzAhrsSettings *s, float dt_s)
     a->k_pos = dt_s * 2.0f / (s->tau_acc_s * s->tau_acc_s);
     a->k_vel = dt_s * 2.0f / s->tau_acc_s;
     a->k_rest = one_pole(s->rest_filter_tau_s, dt_s);
+    a->k_rest_fast = one_pole(0.2f * s->rest_filter_tau_s, dt_s);
     a->k_bias_rest = one_pole(s->bias_tau_rest_s, dt_s);
     a->k_bias_motion = s->bias_tau_motion_s > 0.0f ? 1.0f / s->bias_tau_motion_s : 0.0f;
     qz_ahrs_reset(a);
@@ -71,6 +72,8 @@ void qz_ahrs_reset(QzAhrs *a)
     a->rate = zero;
     a->rest_gyr_lp = zero;
     a->rest_acc_lp = zero;
+    a->rest_gyr_f = zero;
+    a->rest_acc_f = zero;
     a->rest_s = 0.0f;
     a->init_s = 0.0f;
     a->initialised = false;

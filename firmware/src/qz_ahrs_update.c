@@ -62,9 +62,22 @@ static void clamp_bias(QzAhrs *a, float bx, float by, float bz)
     a->bias.z = clampf(bz, lim);
 }
 
-/* Rest: gyro and accelerometer stay near their own recent means; there the gyro mean is the bias. */
-static void detect_rest(QzAhrs *a, QzVec3 g, QzVec3 f)
+/* Rest: gyro and accelerometer stay near their own recent means; there the gyro mean is the bias.
+ * The samples are smoothed first (a fifth of rest_filter_tau_s) so that the comparison sees the
+ * noise in a fixed band: raw samples carry noise density x sqrt(rate), which at 1 kHz alone
+ * exceeds a 2 deg/s threshold, and the same settings must hold at any sample rate. */
+static void detect_rest(QzAhrs *a, QzVec3 g_raw, QzVec3 f_raw)
 {
+    float kf = a->k_rest_fast;
+    QzVec3 g = a->rest_gyr_f, f = a->rest_acc_f;
+    g.x += kf * (g_raw.x - g.x);
+    g.y += kf * (g_raw.y - g.y);
+    g.z += kf * (g_raw.z - g.z);
+    f.x += kf * (f_raw.x - f.x);
+    f.y += kf * (f_raw.y - f.y);
+    f.z += kf * (f_raw.z - f.z);
+    a->rest_gyr_f = g;
+    a->rest_acc_f = f;
     float k = a->k_rest;
     QzVec3 gl = a->rest_gyr_lp, fl = a->rest_acc_lp;
     gl.x += k * (g.x - gl.x);
@@ -112,6 +125,8 @@ static void initialise(QzAhrs *a, QzVec3 g, bool gyro_ok, QzVec3 f)
     a->acc_lp_rate = zero;
     a->rest_gyr_lp = gyro_ok ? g : zero;
     a->rest_acc_lp = f;
+    a->rest_gyr_f = a->rest_gyr_lp;
+    a->rest_acc_f = f;
     a->initialised = true;
 }
 

@@ -60,32 +60,6 @@ static bool link_ok(const QzNode *n, uint64_t time_us)
     return (float)(time_us - n->last_ground_us) * 1e-6f <= n->link_settings.failsafe_timeout_s;
 }
 
-/* Link loss while armed: act once per loss, in this tick, before qz_step sees the commands. */
-static void run_failsafe(QzNode *n, uint64_t time_us, QzNodeOutputs *out)
-{
-    if (link_ok(n, time_us)) {
-        n->link_lost_reported = false;
-        return;
-    }
-    if (!(n->vehicle.armed || n->arm_request) || n->link_lost_reported) {
-        return;
-    }
-    n->link_lost_reported = true;
-    out->failsafe = true;
-    QzText t;
-    qz_text_init(&t);
-    qz_text_str(&t, "Failsafe: no ground link for ");
-    qz_text_fixed(&t, (float)(time_us - n->last_ground_us) * 1e-6f, 2);
-    if (n->link_settings.failsafe_action == QZ_FAILSAFE_HOLD_THROTTLE) {
-        qz_text_str(&t, " s, holding throttle");
-    } else {
-        qz_text_str(&t, " s, disarmed");
-        n->arm_request = false;
-        n->throttle = 0.0f;
-    }
-    qz_link_text(qz_node_link(n), MAV_SEVERITY_CRITICAL, t.s);
-}
-
 /* Nothing runs on bad arguments: the motors get the stop pulse and the vehicle is disarmed. */
 static void safe_outputs(QzNode *node, QzNodeOutputs *out)
 {
@@ -94,7 +68,7 @@ static void safe_outputs(QzNode *node, QzNodeOutputs *out)
     }
     node->arm_request = false;
     node->vehicle.armed = false;
-    node->motor_test_until_us = 0u;
+    node->motor_test_request = false;
     float idle[QZ_MOTOR_COUNT] = {0.0f, 0.0f, 0.0f, 0.0f};
     const QzVehicleSettings *s = &node->vehicle.settings;
     qz_esc_output_at(&s->esc, false, idle, s->imu_rate_hz, s->timer_clock_hz, s->timer_max_counts,
@@ -135,7 +109,6 @@ QzStatus qz_node_step(QzNode *node, const QzNodeInputs *in, QzNodeOutputs *out)
     while (in->rx != NULL && qz_link_next(l, in->rx, in->rx_len, &pos, &authenticated)) {
         qz_node_handle(node, &l->rx_msg, authenticated, in->time_us);
     }
-    run_failsafe(node, in->time_us, out);
 
     QzVehicleInputs vin;
     vin.time_us = in->time_us;
@@ -148,15 +121,27 @@ QzStatus qz_node_step(QzNode *node, const QzNodeInputs *in, QzNodeOutputs *out)
     vin.stick[0] = node->stick_y;
     vin.stick[1] = -node->stick_x;
     vin.stick[2] = node->stick_r;
+    vin.arm_command = node->arm_ack_pending; /* a new ARM command this tick */
+    vin.kill = node->kill_request;
+    vin.link_ok = link_ok(node, in->time_us);
+    vin.battery_v = in->battery_v;
+    vin.gyro_calibrated = node->gyro_calibrated;
+    vin.motor_test = node->motor_test_request;
+    vin.motor_test_motor = node->motor_test_motor;
+    vin.motor_test_throttle = node->motor_test_throttle;
+    vin.motor_test_s = node->motor_test_s;
+    node->kill_request = false;
+    node->motor_test_request = false;
     QzStatus status = qz_step(&node->vehicle, &vin, &out->vehicle);
     qz_node_after_step(node, in->time_us, &out->vehicle);
     report_arming(node, out->vehicle.armed);
     node->last_flags = out->vehicle.flags;
 
-    out->link_ok = link_ok(node, in->time_us);
+    out->link_ok = vin.link_ok;
+    out->failsafe = out->vehicle.supervisor.failsafe >= 0;
     out->params_changed = l->params_changed;
     out->custom_mode = node->calibrate_gyro_pending ? QZ_MODE_CALIBRATING
-                       : node->motor_test_until_us != 0u ? QZ_MODE_MOTOR_TEST
+                       : out->vehicle.supervisor.state == QZ_SUP_MOTOR_TEST ? QZ_MODE_MOTOR_TEST
                                                          : (uint32_t)out->vehicle.mode;
     QzTx tx = {in->tx, in->tx_capacity, 0u};
     qz_node_transmit(node, in, out, &tx);

@@ -24,43 +24,17 @@ void qz_node_kill(QzNode *n, const char *why)
 {
     n->arm_request = false;
     n->throttle = 0.0f;
-    n->motor_test_until_us = 0u;
-    n->motor_test_motor = -1;
+    n->kill_request = true; /* the vehicle's supervisor stops every motor in the next tick */
+    n->motor_test_request = false;
     if (n->calibrate_gyro_pending) {
         qz_node_calibration_finish(n, MAV_RESULT_FAILED);
     }
     say(n, MAV_SEVERITY_CRITICAL, why);
 }
 
-/* The checks an arm request passes before the vehicle sees it (the vehicle checks the throttle
- * again when it arms). */
-static bool may_arm(QzNode *n, uint64_t time_us, QzText *why)
-{
-    qz_text_init(why);
-    qz_text_str(why, "Arm refused: ");
-    float max = n->vehicle.settings.arm_max_throttle;
-    if (!qz_node_link_ok(n, time_us)) {
-        qz_text_str(why, "no GCS heartbeat or MANUAL_CONTROL");
-    } else if (n->throttle > max) {
-        qz_text_str(why, "throttle not low (");
-        qz_text_int(why, (int32_t)lroundf(n->throttle * 100.0f));
-        qz_text_str(why, " % > ");
-        qz_text_int(why, (int32_t)lroundf(max * 100.0f));
-        qz_text_str(why, " %)");
-    } else if (n->calibrate_gyro_pending) {
-        qz_text_str(why, "gyro calibration running");
-    } else if (n->motor_test_until_us != 0u) {
-        qz_text_str(why, "motor test running");
-    } else if ((n->last_flags & (QZ_VEHICLE_GYRO_SATURATED | QZ_VEHICLE_ACC_SATURATED)) != 0u) {
-        qz_text_str(why, "IMU saturated");
-    } else {
-        return true;
-    }
-    return false;
-}
-
 static void arm_disarm(QzNode *n, const QzCommand *c, uint64_t time_us)
 {
+    (void)time_us;
     bool force = c->param[1] == QZ_ARM_FORCE_MAGIC;
     if (!(c->param[0] > 0.5f)) {
         if (force) {
@@ -70,25 +44,29 @@ static void arm_disarm(QzNode *n, const QzCommand *c, uint64_t time_us)
         ack(n, c, MAV_RESULT_ACCEPTED);
         return;
     }
-    QzText why;
-    if (!may_arm(n, time_us, &why)) { /* force does not skip the checks on a test stand */
+    if (n->calibrate_gyro_pending) { /* the node's own activity; the vehicle checks the rest */
         ack(n, c, MAV_RESULT_DENIED);
-        say(n, MAV_SEVERITY_WARNING, why.s);
+        say(n, MAV_SEVERITY_WARNING, "Arm refused: gyro calibration running");
         return;
     }
-    n->arm_request = true;
     if (n->vehicle.armed) {
+        n->arm_request = true;
         ack(n, c, MAV_RESULT_ACCEPTED);
         return;
     }
-    /* Answered after this tick's qz_step has tried, so the ACK says what happened. */
+    /* The supervisor's arming checks run in this tick's qz_step (force does not skip them on a
+     * test stand); the ACK, and a refusal's reason, follow it (qz_node_after_step). */
+    n->arm_request = true;
     n->arm_ack_pending = true;
     n->arm_ack_system = c->source_system;
     n->arm_ack_component = c->source_component;
 }
 
+/* DO_MOTOR_TEST: the request is checked here; the supervisor caps its throttle and duration, runs
+ * it only while disarmed and ends it (qz_supervisor.c). Throttle 0 stops a running test. */
 static void motor_test(QzNode *n, const QzCommand *c, uint64_t time_us)
 {
+    (void)time_us;
     const char *no = NULL;
     uint8_t result = MAV_RESULT_DENIED;
     float inst = c->param[0], pct = c->param[2], secs = c->param[3];
@@ -109,17 +87,19 @@ static void motor_test(QzNode *n, const QzCommand *c, uint64_t time_us)
         say(n, MAV_SEVERITY_WARNING, no);
         return;
     }
-    float thr = fminf(pct * 0.01f, n->link_settings.motor_test_max_throttle);
-    float dur = fminf(secs, n->link_settings.motor_test_max_s);
+    const QzSupervisorSettings *caps = &n->vehicle.settings.supervisor;
+    float thr = fminf(pct * 0.01f, caps->motor_test_max_throttle);
+    float dur = fminf(secs, caps->motor_test_max_s);
     ack(n, c, MAV_RESULT_ACCEPTED);
+    n->motor_test_request = true;
+    n->motor_test_motor = (int8_t)(inst - 1.0f);
+    n->motor_test_throttle = pct * 0.01f;
+    n->motor_test_s = secs;
     if (!(thr > 0.0f) || !(dur > 0.0f)) {
-        n->motor_test_until_us = 0u;
+        n->motor_test_throttle = 0.0f;
         say(n, MAV_SEVERITY_INFO, "Motor test stopped");
         return;
     }
-    n->motor_test_motor = (int8_t)(inst - 1.0f);
-    n->motor_test_throttle = thr;
-    n->motor_test_until_us = time_us + (uint64_t)(dur * 1e6f);
     QzText t;
     qz_text_init(&t);
     qz_text_str(&t, "Motor test: motor ");
@@ -149,7 +129,7 @@ static void calibration(QzNode *n, const QzCommand *c, uint64_t time_us)
         ack(n, c, MAV_RESULT_ACCEPTED);
     } else if (c->param[0] != 1.0f) {
         ack(n, c, MAV_RESULT_DENIED);
-    } else if (n->vehicle.armed || n->arm_request || n->motor_test_until_us != 0u) {
+    } else if (n->vehicle.armed || n->arm_request || n->vehicle.supervisor.state == QZ_SUP_MOTOR_TEST) {
         ack(n, c, MAV_RESULT_TEMPORARILY_REJECTED);
         say(n, MAV_SEVERITY_WARNING, "Gyro calibration refused: armed or motor test");
     } else if (n->calibrate_gyro_pending) {

@@ -30,6 +30,9 @@ void qz_node_calibration_window(QzGyroCalibration *g, uint64_t time_us)
 void qz_node_calibration_finish(QzNode *n, uint8_t result)
 {
     n->calibrate_gyro_pending = false;
+    if (result == MAV_RESULT_ACCEPTED) {
+        n->gyro_calibrated = true; /* an arming check of the supervisor */
+    }
     qz_node_ack(n, MAV_CMD_PREFLIGHT_CALIBRATION, result, 100u, n->gyro_cal.requester_system,
                 n->gyro_cal.requester_component);
 }
@@ -126,14 +129,32 @@ static void calibration_tick(QzNode *n, uint64_t time_us, const QzVehicleOutputs
     qz_node_calibration_window(g, time_us);
 }
 
+/* After qz_step: what the supervisor did this tick, said on the link; the arm ACK. */
+static void report_supervisor(QzNode *n, const QzSupervisorOutputs *so)
+{
+    QzLinkState *l = qz_node_link(n);
+    if (so->failsafe >= 0) {
+        QzText t;
+        qz_text_init(&t);
+        qz_text_str(&t, "Failsafe: ");
+        qz_text_str(&t, qz_failsafe_name(so->failsafe));
+        uint8_t action = n->vehicle.settings.supervisor.action[so->failsafe];
+        qz_text_str(&t, action == QZ_SUP_ACTION_DISARM ? ", disarmed" : ", holding");
+        qz_link_text(l, MAV_SEVERITY_CRITICAL, t.s);
+    }
+    if (so->events & QZ_SUP_EVENT_MOTOR_TEST_ENDED) {
+        qz_link_text(l, MAV_SEVERITY_INFO, "Motor test done");
+    }
+    if (so->events & QZ_SUP_EVENT_MOTOR_TEST_REFUSED) {
+        qz_link_text(l, MAV_SEVERITY_WARNING, "Motor test refused by the supervisor");
+    }
+}
+
 void qz_node_after_step(QzNode *n, uint64_t time_us, QzVehicleOutputs *vo)
 {
-    if (n->motor_test_until_us != 0u) {
-        if (time_us >= n->motor_test_until_us || vo->armed ||
-            qz_vehicle_motor_test(&n->vehicle, n->motor_test_motor, n->motor_test_throttle, vo) != QZ_OK) {
-            n->motor_test_until_us = 0u;
-            qz_link_text(qz_node_link(n), MAV_SEVERITY_INFO, "Motor test done");
-        }
+    report_supervisor(n, &vo->supervisor);
+    if (!vo->armed) {
+        n->arm_request = false; /* refused, disarmed or failsafe: a new arm needs a new request */
     }
     if (n->calibrate_gyro_pending) {
         if (vo->armed) {
@@ -147,7 +168,12 @@ void qz_node_after_step(QzNode *n, uint64_t time_us, QzVehicleOutputs *vo)
         qz_node_ack(n, MAV_CMD_COMPONENT_ARM_DISARM, vo->armed ? MAV_RESULT_ACCEPTED : MAV_RESULT_DENIED,
                     0u, n->arm_ack_system, n->arm_ack_component);
         if (!vo->armed) {
-            qz_link_text(qz_node_link(n), MAV_SEVERITY_WARNING, "Arm refused: throttle not low");
+            QzText t;
+            qz_text_init(&t);
+            qz_text_str(&t, "Arm refused: ");
+            qz_text_str(&t, vo->supervisor.refused_check >= 0 ? qz_arm_check_name(vo->supervisor.refused_check)
+                                                              : "not allowed now");
+            qz_link_text(qz_node_link(n), MAV_SEVERITY_WARNING, t.s);
         }
     }
 }

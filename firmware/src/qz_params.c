@@ -109,7 +109,22 @@ static const Entry kTable[] = {
     VF("MIX_YAW_K", mixer.torque_to_thrust_m, "m", 1e-5f, 1.0f),
     VF("MIX_MAX_THRUST", mixer.max_thrust_n, "N", 0.01f, 1000.0f),
     VI("MIX_AIRMODE", mixer.allow_collective_raise, CT_BOOL, 0.0f, 1.0f),
-    VF("ARM_MAX_THR", arm_max_throttle, "", 0.0f, 1.0f),
+    /* The supervisor (qz_supervisor): arming checks, failsafes and their actions, motor-test caps. */
+    VI("ARM_CHECKS", supervisor.arm_checks, CT_UINT, 0.0f, 255.0f),
+    VF("ARM_MAX_THR", supervisor.arm_max_throttle, "", 0.0f, 1.0f),
+    VF("ARM_MAX_TILT", supervisor.arm_max_tilt_rad, "rad", 1e-3f, 3.14159265f),
+    VF("ARM_MIN_BAT_V", supervisor.arm_min_battery_v, "V", 0.0f, 100.0f),
+    VF("FS_MAX_TILT", supervisor.fs_max_tilt_rad, "rad", 1e-3f, 3.14159265f),
+    VF("FS_MIN_BAT_V", supervisor.fs_min_battery_v, "V", 0.0f, 100.0f),
+    VF("FS_GYRO_S", supervisor.gyro_fault_s, "s", 0.0f, 60.0f),
+    VF("FS_BAT_S", supervisor.battery_fault_s, "s", 0.0f, 600.0f),
+    VI("FS_LINK_ACTION", supervisor.action[0], CT_UINT, 0.0f, 2.0f),
+    VI("FS_GYRO_ACTION", supervisor.action[1], CT_UINT, 0.0f, 2.0f),
+    VI("FS_EST_ACTION", supervisor.action[2], CT_UINT, 0.0f, 2.0f),
+    VI("FS_TILT_ACTION", supervisor.action[3], CT_UINT, 0.0f, 2.0f),
+    VI("FS_BAT_ACTION", supervisor.action[4], CT_UINT, 0.0f, 2.0f),
+    VF("MOT_TEST_MAX_THR", supervisor.motor_test_max_throttle, "", 0.0f, 1.0f),
+    VF("MOT_TEST_MAX_S", supervisor.motor_test_max_s, "s", 0.1f, 60.0f),
     /* The attitude and rate controller (qz_control, docs/control.md), roll/pitch/yaw. */
     CTL3("CTL_ATT_P_", control.att_p, "1/s", 0.0f, 1000.0f),
     CTL3("CTL_RATE_MAX_", control.rate_max_rad_s, "rad/s", 1e-3f, 100.0f),
@@ -125,9 +140,6 @@ static const Entry kTable[] = {
     VF("MOT_THR_FAC", control.thrust_model_factor, "", 0.0f, 1.0f),
     /* Link-loss failsafe, motor test caps, telemetry rates. */
     LF("FS_LINK_TIMEOUT", failsafe_timeout_s, "s", 0.1f, 60.0f),
-    LI("FS_LINK_ACTION", failsafe_action, CT_UINT, 0.0f, 1.0f),
-    LF("MOT_TEST_MAX_THR", motor_test_max_throttle, "", 0.0f, 1.0f),
-    LF("MOT_TEST_MAX_S", motor_test_max_s, "s", 0.1f, 60.0f),
     LF("SR_HEARTBEAT", rate_hz[0], "Hz", 0.2f, 10.0f),
     LF("SR_SYS_STATUS", rate_hz[1], "Hz", 0.0f, 50.0f),
     LF("SR_ATTITUDE", rate_hz[2], "Hz", 0.0f, 50.0f),
@@ -154,9 +166,6 @@ QzLinkSettings qz_link_default_settings(void)
     QzLinkSettings s;
     memset(&s, 0, sizeof s);
     s.failsafe_timeout_s = 0.5f;
-    s.failsafe_action = 0u; /* QZ_FAILSAFE_DISARM */
-    s.motor_test_max_throttle = 0.2f;
-    s.motor_test_max_s = 5.0f;
     s.rate_hz[QZ_STREAM_HEARTBEAT] = 1.0f;
     s.rate_hz[QZ_STREAM_SYS_STATUS] = 1.0f;
     s.rate_hz[QZ_STREAM_ATTITUDE] = 10.0f;

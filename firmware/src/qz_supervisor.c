@@ -6,7 +6,7 @@
 
 #define PI_F 3.14159265f
 
-typedef bool (*CheckFn)(const QzSupervisorSettings *s, const QzSupervisorFacts *f, QzSupervisorState state);
+typedef bool (*CheckFn)(const QzSupervisor *sup, const QzSupervisorFacts *f);
 
 typedef struct {
     QzArmCheck id;
@@ -14,59 +14,51 @@ typedef struct {
     CheckFn pass;
 } ArmRule;
 
-static bool not_motor_test(const QzSupervisorSettings *s, const QzSupervisorFacts *f, QzSupervisorState st)
+static bool not_motor_test(const QzSupervisor *sup, const QzSupervisorFacts *f)
 {
-    (void)s;
     (void)f;
-    return st != QZ_SUP_MOTOR_TEST;
+    return sup->state != QZ_SUP_MOTOR_TEST;
 }
-static bool link(const QzSupervisorSettings *s, const QzSupervisorFacts *f, QzSupervisorState st)
+static bool link(const QzSupervisor *sup, const QzSupervisorFacts *f)
 {
-    (void)s;
-    (void)st;
+    (void)sup;
     return f->link_ok;
 }
-static bool throttle_low(const QzSupervisorSettings *s, const QzSupervisorFacts *f, QzSupervisorState st)
+static bool throttle_low(const QzSupervisor *sup, const QzSupervisorFacts *f)
 {
-    (void)st;
-    return f->throttle <= s->arm_max_throttle; /* false for NaN */
+    return f->throttle <= sup->settings.arm_max_throttle; /* false for NaN */
 }
-static bool gyro_calibrated(const QzSupervisorSettings *s, const QzSupervisorFacts *f, QzSupervisorState st)
+static bool gyro_calibrated(const QzSupervisor *sup, const QzSupervisorFacts *f)
 {
-    (void)s;
-    (void)st;
+    (void)sup;
     return f->gyro_calibrated;
 }
-static bool gyro_healthy(const QzSupervisorSettings *s, const QzSupervisorFacts *f, QzSupervisorState st)
+static bool gyro_healthy(const QzSupervisor *sup, const QzSupervisorFacts *f)
 {
-    (void)s;
-    (void)st;
+    (void)sup;
     return !f->gyro_fault;
 }
-static bool estimator(const QzSupervisorSettings *s, const QzSupervisorFacts *f, QzSupervisorState st)
+static bool estimator(const QzSupervisor *sup, const QzSupervisorFacts *f)
 {
-    (void)s;
-    (void)st;
+    (void)sup;
     return f->estimator_converged && f->estimate_finite;
 }
-static bool tilt(const QzSupervisorSettings *s, const QzSupervisorFacts *f, QzSupervisorState st)
+static bool tilt(const QzSupervisor *sup, const QzSupervisorFacts *f)
 {
-    (void)st;
-    return f->tilt_rad <= s->arm_max_tilt_rad;
+    return f->cos_tilt >= sup->arm_cos_tilt; /* false for NaN */
 }
 static bool battery_known_low(float v, float limit)
 {
     return limit > 0.0f && isfinite(v) && v > 0.0f && v < limit;
 }
-static bool battery(const QzSupervisorSettings *s, const QzSupervisorFacts *f, QzSupervisorState st)
+static bool battery(const QzSupervisor *sup, const QzSupervisorFacts *f)
 {
-    (void)st;
-    return !battery_known_low(f->battery_v, s->arm_min_battery_v);
+    return !battery_known_low(f->battery_v, sup->settings.arm_min_battery_v);
 }
 
 static const ArmRule ARM_RULES[QZ_CHECK_COUNT] = {
     {QZ_CHECK_NOT_MOTOR_TEST, "motor test running", not_motor_test},
-    {QZ_CHECK_LINK, "no ground link", link},
+    {QZ_CHECK_LINK, "no GCS heartbeat or MANUAL_CONTROL", link},
     {QZ_CHECK_THROTTLE_LOW, "throttle not low", throttle_low},
     {QZ_CHECK_GYRO_CALIBRATED, "gyro not calibrated", gyro_calibrated},
     {QZ_CHECK_GYRO_HEALTHY, "gyro fault", gyro_healthy},
@@ -101,7 +93,7 @@ static bool fs_estimator(QzSupervisor *sup, const QzSupervisorFacts *f)
 }
 static bool fs_tilt(QzSupervisor *sup, const QzSupervisorFacts *f)
 {
-    return !(f->tilt_rad <= sup->settings.fs_max_tilt_rad); /* NaN tilt is a fault too */
+    return !(f->cos_tilt >= sup->fs_cos_tilt); /* a NaN tilt is a fault too */
 }
 static bool fs_battery(QzSupervisor *sup, const QzSupervisorFacts *f)
 {
@@ -111,7 +103,7 @@ static bool fs_battery(QzSupervisor *sup, const QzSupervisorFacts *f)
 }
 
 static const FailsafeRule FS_RULES[QZ_FS_COUNT] = {
-    {QZ_FS_LINK, "ground link lost", fs_link},
+    {QZ_FS_LINK, "no ground link", fs_link},
     {QZ_FS_GYRO, "gyro fault", fs_gyro},
     {QZ_FS_ESTIMATOR, "attitude estimate invalid", fs_estimator},
     {QZ_FS_TILT, "tilt limit", fs_tilt},
@@ -156,6 +148,8 @@ QzStatus qz_supervisor_init(QzSupervisor *sup, const QzSupervisorSettings *s)
     }
     *sup = (QzSupervisor){0};
     sup->settings = *s;
+    sup->arm_cos_tilt = cosf(s->arm_max_tilt_rad);
+    sup->fs_cos_tilt = cosf(s->fs_max_tilt_rad);
     sup->state = QZ_SUP_DISARMED;
     sup->motor_test_motor = -1;
     return QZ_OK;
@@ -176,7 +170,7 @@ static void try_arm(QzSupervisor *sup, const QzSupervisorFacts *f, QzSupervisorO
 {
     for (int i = 0; i < QZ_CHECK_COUNT; i++) {
         const ArmRule *r = &ARM_RULES[i];
-        if ((sup->settings.arm_checks & (1u << r->id)) != 0u && !r->pass(&sup->settings, f, sup->state)) {
+        if ((sup->settings.arm_checks & (1u << r->id)) != 0u && !r->pass(sup, f)) {
             out->events |= QZ_SUP_EVENT_ARM_REFUSED;
             out->refused_check = (int8_t)r->id;
             return;
@@ -190,6 +184,10 @@ static void try_arm(QzSupervisor *sup, const QzSupervisorFacts *f, QzSupervisorO
 static void start_motor_test(QzSupervisor *sup, const QzSupervisorRequests *req, QzSupervisorOutputs *out)
 {
     const QzSupervisorSettings *s = &sup->settings;
+    if (sup->state == QZ_SUP_MOTOR_TEST && !(req->motor_test_throttle > 0.0f && req->motor_test_s > 0.0f)) {
+        disarm(sup, out); /* throttle 0 or no time: stop the running test */
+        return;
+    }
     if (sup->state == QZ_SUP_ARMED || req->motor_test_motor < 0 || req->motor_test_motor > 3 ||
         !isfinite(req->motor_test_throttle) || !(req->motor_test_s > 0.0f)) {
         out->events |= QZ_SUP_EVENT_MOTOR_TEST_REFUSED;
@@ -244,7 +242,7 @@ void qz_supervisor_step(QzSupervisor *sup, const QzSupervisorFacts *f, const QzS
     } else {
         if (sup->state == QZ_SUP_MOTOR_TEST) {
             sup->motor_test_left_s -= f->dt_s > 0.0f ? f->dt_s : 0.0f;
-            if (sup->motor_test_left_s <= 0.0f) {
+            if (sup->motor_test_left_s <= 0.5f * f->dt_s) { /* to the nearest tick, not by float luck */
                 disarm(sup, out);
             }
         }

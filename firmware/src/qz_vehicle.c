@@ -1,5 +1,6 @@
 /* One vehicle tick: IMU -> attitude -> open loop or qz_control -> mixer -> ESC (see qz_vehicle.h). */
 #include "quetzal/qz_vehicle.h"
+#include "qz_vehicle_priv.h"
 
 #include <math.h>
 
@@ -17,7 +18,7 @@ QzVehicleSettings qz_vehicle_default_settings(void)
     s.esc = qz_esc_default_settings();
     s.timer_clock_hz = 1000000u;
     s.timer_max_counts = 0u;
-    s.arm_max_throttle = 0.05f;
+    s.supervisor = qz_supervisor_default_settings();
     s.control = qz_control_default_settings();
     return s;
 }
@@ -28,6 +29,7 @@ QzStatus qz_vehicle_init(QzVehicle *v, const QzVehicleSettings *s)
     QzPaperAttitude attitude;
     QzAhrs ahrs;
     QzControl control;
+    QzSupervisor supervisor;
     QzEscOutput probe;
     float idle[QZ_MOTOR_COUNT] = {0.0f, 0.0f, 0.0f, 0.0f};
     QzEuler level = {0.0f, 0.0f, 0.0f};
@@ -40,7 +42,7 @@ QzStatus qz_vehicle_init(QzVehicle *v, const QzVehicleSettings *s)
         qz_paper_attitude_init(&attitude, &s->attitude, level) != QZ_OK ||
         qz_esc_output_at(&s->esc, false, idle, s->imu_rate_hz, s->timer_clock_hz, s->timer_max_counts,
                          &probe) != QZ_OK ||
-        !(s->arm_max_throttle >= 0.0f && s->arm_max_throttle <= 1.0f) ||
+        qz_supervisor_init(&supervisor, &s->supervisor) != QZ_OK ||
         qz_control_check_settings(&s->control) != QZ_OK) {
         return QZ_ERR_ARG;
     }
@@ -53,27 +55,17 @@ QzStatus qz_vehicle_init(QzVehicle *v, const QzVehicleSettings *s)
     v->mixer = mixer;
     v->attitude = attitude;
     v->ahrs = ahrs;
+    v->supervisor = supervisor;
+    v->arm_input = false;
+    v->rest_calibrated = false;
+    for (int i = 0; i < 3; i++) {
+        v->last_gyro_counts[i] = 0u;
+    }
+    v->gyro_same_s = 0.0f;
     v->last_time_us = 0u;
     v->has_time = false;
     v->armed = false;
     return QZ_OK;
-}
-
-/* Arms on request only with the throttle low, so motors never jump to a commanded speed. */
-static uint32_t update_arming(QzVehicle *v, bool arm_request, float throttle)
-{
-    if (!arm_request) {
-        v->armed = false;
-        return 0;
-    }
-    if (v->armed) {
-        return 0;
-    }
-    if (throttle <= v->settings.arm_max_throttle) {
-        v->armed = true;
-        return 0;
-    }
-    return QZ_VEHICLE_ARM_REFUSED;
 }
 
 /* The paper's gyro-only integrator over the time since the previous sample. */
@@ -223,10 +215,11 @@ QzStatus qz_step(QzVehicle *v, const QzVehicleInputs *in, QzVehicleOutputs *out)
     /* Finite here, so plain compares clamp as fmaxf and fminf would, without two calls. */
     throttle = throttle > 0.0f ? throttle : 0.0f;
     throttle = throttle < 1.0f ? throttle : 1.0f;
-    flags |= update_arming(v, in->arm, throttle);
+    qz_vehicle_supervise(v, in, throttle, out, &flags);
     fly(v, in, throttle, out, &flags);
     qz_esc_output_at(&v->settings.esc, v->armed, out->motor_throttle, v->settings.imu_rate_hz,
                      v->settings.timer_clock_hz, v->settings.timer_max_counts, &out->esc);
+    qz_vehicle_apply_motor_test(v, out);
     out->armed = v->armed;
     out->flags = flags;
     return status;

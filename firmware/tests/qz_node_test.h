@@ -37,6 +37,8 @@ typedef struct {
     int bad_frames;                /* CRC or signature failures in the node's output */
     mavlink_status_t gcs_rx;
     mavlink_message_t gcs_rx_work;
+    bool settled;                  /* bench_settle has run */
+    bool no_dither;                /* exact constant gyro counts (the supervisor calls them stuck) */
 } Bench;
 
 /* Counts of the default gyro at zero rate, and of the default accelerometer level at rest. */
@@ -142,6 +144,10 @@ static inline void bench_tick(Bench *b)
     memset(&in, 0, sizeof in);
     in.time_us = b->t_us;
     memcpy(in.gyro_counts, b->gyro_counts, sizeof in.gyro_counts);
+    /* A live gyro's noise: one count on x every other tick (frozen counts are a sensor fault). */
+    if (!b->no_dither) {
+        in.gyro_counts[0] = (uint16_t)(in.gyro_counts[0] + ((b->t_us / b->dt_us) & 1u));
+    }
     memcpy(in.acc_counts, b->acc_counts, sizeof in.acc_counts);
     in.battery_v = b->battery_v;
     in.battery_a = b->battery_a;
@@ -228,6 +234,16 @@ static inline void bench_run_linked(Bench *b, int ticks)
     for (int k = 0; k < ticks; k++) {
         gcs_heartbeat(b);
         bench_tick(b);
+    }
+}
+
+/* Still and linked until the supervisor's arming checks can pass: the estimator converged
+ * (2 tau_acc = 6 s) and the gyro bias found at rest. Once per bench. */
+static inline void bench_settle(Bench *b)
+{
+    if (!b->settled) {
+        bench_run_linked(b, 70);
+        b->settled = true;
     }
 }
 

@@ -13,6 +13,7 @@ static double pulse_us(int i, double t)
 
 static void arm(Bench *bb)
 {
+    bench_settle(bb);
     gcs_heartbeat(bb);
     gcs_manual(bb, 0);
     gcs_command(bb, MAV_CMD_COMPONENT_ARM_DISARM, 1, 0, 0, 0, 0, 0, 0);
@@ -104,7 +105,7 @@ static void arming_needs_the_link_and_low_throttle_and_says_why(void)
     gcs_command(&b, MAV_CMD_COMPONENT_ARM_DISARM, 1, 0, 0, 0, 0, 0, 0);
     bench_tick(&b);
     QZ_CHECK(bench_ack(&b, MAV_CMD_COMPONENT_ARM_DISARM) == MAV_RESULT_DENIED);
-    QZ_CHECK(bench_said(&b, "throttle not low (40 % > 5 %)"));
+    QZ_CHECK(bench_said(&b, "Arm refused: throttle not low"));
     QZ_CHECK(!b.out.vehicle.armed);
 
     arm(&b);

@@ -36,6 +36,7 @@ static void motor_test_is_refused_when_armed_or_malformed(void)
     gcs_command(&b, MAV_CMD_DO_MOTOR_TEST, 1, MOTOR_TEST_THROTTLE_PWM, 1500, 1, 0, 0, 0);
     bench_tick(&b);
     QZ_CHECK(bench_ack(&b, MAV_CMD_DO_MOTOR_TEST) == MAV_RESULT_DENIED);
+    bench_settle(&b);
     gcs_heartbeat(&b);
     gcs_manual(&b, 0);
     gcs_command(&b, MAV_CMD_COMPONENT_ARM_DISARM, 1, 0, 0, 0, 0, 0, 0);
@@ -53,6 +54,7 @@ static double reading_dps(uint16_t c) { return ((double)c * 3.3 / 1023.0 - 1.35)
 static void gyro_calibration_at_rest_makes_the_rest_rate_zero(void)
 {
     bench_init(&b);
+    b.no_dither = true; /* the average is checked to a thousandth of a count */
     b.gyro_counts[0] = bench_gyro_counts(3.0f); /* a biased x gyro */
     b.gyro_counts[2] = bench_gyro_counts(-2.0f);
     gcs_heartbeat(&b);

@@ -83,6 +83,7 @@ static void replies_come_before_telemetry_and_none_is_lost_to_a_small_budget(voi
 static void bad_arguments_stop_the_motors_and_send_nothing(void)
 {
     bench_init(&b);
+    bench_settle(&b);
     gcs_heartbeat(&b);
     gcs_manual(&b, 0);
     gcs_command(&b, MAV_CMD_COMPONENT_ARM_DISARM, 1, 0, 0, 0, 0, 0, 0);
@@ -126,6 +127,7 @@ static void signing_rejects_unsigned_and_replayed_commands(void)
     ground.timestamp = kNow10us;
 
     /* Unsigned: the heartbeat does not make a link, the arm is refused and counted. */
+    bench_settle(&b);
     gcs_heartbeat(&b);
     gcs_manual(&b, 0);
     gcs_command(&b, MAV_CMD_COMPONENT_ARM_DISARM, 1, 0, 0, 0, 0, 0, 0);
@@ -145,6 +147,7 @@ static void signing_rejects_unsigned_and_replayed_commands(void)
 
     /* Signed with the key: accepted. */
     bench_gcs_key(&b, kKey, kNow10us + 100u);
+    bench_settle(&b);
     gcs_heartbeat(&b);
     gcs_manual(&b, 0);
     gcs_command(&b, MAV_CMD_COMPONENT_ARM_DISARM, 1, 0, 0, 0, 0, 0, 0);
@@ -174,6 +177,7 @@ static void signing_rejects_unsigned_and_replayed_commands(void)
     memcpy(other, kKey, 32);
     other[0] ^= 0xFFu;
     bench_gcs_key(&b, other, kNow10us + 1000000u);
+    bench_settle(&b);
     gcs_heartbeat(&b);
     gcs_manual(&b, 0);
     gcs_command(&b, MAV_CMD_COMPONENT_ARM_DISARM, 1, 0, 0, 0, 0, 0, 0);
@@ -187,6 +191,7 @@ static void unsigned_heartbeats_cannot_hold_off_the_failsafe(void)
     bench_init(&b);
     qz_node_set_signing_key(&b.node, kKey, kNow10us);
     bench_gcs_key(&b, kKey, kNow10us);
+    bench_settle(&b);
     gcs_heartbeat(&b);
     gcs_manual(&b, 0);
     gcs_command(&b, MAV_CMD_COMPONENT_ARM_DISARM, 1, 0, 0, 0, 0, 0, 0);

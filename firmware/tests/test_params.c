@@ -135,10 +135,10 @@ static void apply_refuses_what_the_modules_refuse(void)
     /* Each in range alone, but min above max is refused by qz_esc. */
     QZ_CHECK(qz_params_set(&p, (size_t)find("ESC_MIN_DUTY2"), 8.0f) == QZ_OK);
     QzVehicleSettings v = qz_vehicle_default_settings();
-    v.arm_max_throttle = 0.123f;
+    v.supervisor.arm_max_throttle = 0.123f;
     QzLinkSettings l;
     QZ_CHECK(qz_params_apply(&p, &v, &l) == QZ_ERR_ARG);
-    QZ_CHECK_NEAR(v.arm_max_throttle, 0.123, 1e-7); /* untouched */
+    QZ_CHECK_NEAR(v.supervisor.arm_max_throttle, 0.123, 1e-7); /* untouched */
 }
 
 int main(void)

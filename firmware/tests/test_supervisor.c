@@ -14,7 +14,7 @@ static QzSupervisorFacts healthy(void)
     f.gyro_fault = false;
     f.estimator_converged = true;
     f.estimate_finite = true;
-    f.tilt_rad = 0.02f;
+    f.cos_tilt = cosf(0.02f);
     f.battery_v = 12.0f;
     return f;
 }
@@ -63,7 +63,7 @@ static void each_arm_check_refuses_by_name(void)
         if (check == QZ_CHECK_GYRO_CALIBRATED) f.gyro_calibrated = false;
         if (check == QZ_CHECK_GYRO_HEALTHY) f.gyro_fault = true;
         if (check == QZ_CHECK_ESTIMATOR) f.estimator_converged = false;
-        if (check == QZ_CHECK_TILT) f.tilt_rad = 0.6f; /* 34 deg > 20 */
+        if (check == QZ_CHECK_TILT) f.cos_tilt = cosf(0.6f); /* 34 deg > 20 */
         if (check == QZ_CHECK_BATTERY) f.battery_v = 10.0f;
         QzSupervisorOutputs o = step(&sup, f, ARM);
         QZ_CHECK(o.state != QZ_SUP_ARMED);
@@ -120,7 +120,7 @@ static void each_failsafe_disarms_and_is_named(void)
         if (fs == QZ_FS_LINK) f.link_ok = false;
         if (fs == QZ_FS_GYRO) f.gyro_fault = true;
         if (fs == QZ_FS_ESTIMATOR) f.estimate_finite = false;
-        if (fs == QZ_FS_TILT) f.tilt_rad = 1.2f; /* 69 deg > 60 */
+        if (fs == QZ_FS_TILT) f.cos_tilt = cosf(1.2f); /* 69 deg > 60 */
         if (fs == QZ_FS_BATTERY) f.battery_v = 9.0f;
         /* persistence: 0.1 s for the gyro, 2 s for the battery, immediate for the rest */
         float hold_s = fs == QZ_FS_GYRO ? 0.1f : fs == QZ_FS_BATTERY ? 2.0f : 0.0f;
@@ -180,7 +180,13 @@ static void motor_test_is_disarmed_only_capped_and_timed(void)
         ticks++;
     }
     QZ_CHECK(o.events & QZ_SUP_EVENT_MOTOR_TEST_ENDED);
-    QZ_CHECK(ticks >= 4995 && ticks <= 5005); /* capped at the default 5 s, 1 ms ticks (float sums) */
+    QZ_CHECK(ticks == 5001); /* capped at the default 5 s: 5000 ticks of 1 ms on, then the one it ends */
+
+    QZ_CHECK(step(&sup, healthy(), t).state == QZ_SUP_MOTOR_TEST);
+    QzSupervisorRequests stop = {.motor_test = true, .motor_test_motor = 1, .motor_test_throttle = 0.0f,
+                                 .motor_test_s = 1.0f};
+    o = step(&sup, healthy(), stop);
+    QZ_CHECK(o.state == QZ_SUP_DISARMED && (o.events & QZ_SUP_EVENT_MOTOR_TEST_ENDED));
 
     step(&sup, healthy(), ARM);
     o = step(&sup, healthy(), t);

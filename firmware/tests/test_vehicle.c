@@ -2,6 +2,8 @@
 #include "qz_test.h"
 #include "quetzal/qz_vehicle.h"
 
+#include <string.h>
+
 static QzVehicle make(void)
 {
     QzVehicleSettings s = qz_vehicle_default_settings();
@@ -25,14 +27,30 @@ static uint16_t acc_counts(float f_mps2)
 /* Level and still: FRD body, the specific force points up (-z). */
 static QzVehicleInputs at_rest(uint64_t t_us)
 {
-    QzVehicleInputs in = {t_us,
-                          {counts(0.0f), counts(0.0f), counts(0.0f)},
-                          {acc_counts(0.0f), acc_counts(0.0f), acc_counts(-9.80665f)},
-                          false,
-                          0.0f,
-                          QZ_FLIGHT_OPEN_LOOP,
-                          {0.0f, 0.0f, 0.0f}};
+    QzVehicleInputs in;
+    memset(&in, 0, sizeof in);
+    in.time_us = t_us;
+    for (int i = 0; i < 3; i++) {
+        in.gyro_counts[i] = counts(0.0f);
+        in.acc_counts[i] = acc_counts(i == 2 ? -9.80665f : 0.0f);
+    }
+    in.mode = QZ_FLIGHT_OPEN_LOOP;
+    in.link_ok = true;       /* the ground station is there */
+    in.battery_v = NAN;      /* not measured */
     return in;
+}
+
+/* Still and level until the estimator has converged (2 tau_acc = 6 s) and found the bias at rest,
+ * which the supervisor's arming checks ask for; the gyro's noise is one count on x every other
+ * sample, as a live sensor's (a frozen one is a fault). */
+static void settle(QzVehicle *v, QzVehicleInputs *in, QzVehicleOutputs *out)
+{
+    for (int k = 0; k < 70; k++) {
+        in->gyro_counts[0] = (uint16_t)(counts(0.0f) + (k & 1));
+        qz_step(v, in, out);
+        in->time_us += 100000u;
+    }
+    in->gyro_counts[0] = counts(0.0f);
 }
 
 static void disarmed_vehicle_outputs_stop_pulses_whatever_the_throttle(void)
@@ -48,20 +66,38 @@ static void disarmed_vehicle_outputs_stop_pulses_whatever_the_throttle(void)
     }
 }
 
-static void arming_needs_low_throttle_and_speed_command_reaches_all_motors(void)
+static void arming_waits_for_the_estimator(void)
 {
     QzVehicle v = make();
     QzVehicleOutputs out;
     QzVehicleInputs in = at_rest(0u);
     in.arm = true;
+    qz_step(&v, &in, &out);
+    QZ_CHECK(!out.armed && (out.flags & QZ_VEHICLE_ARM_REFUSED));
+    QZ_CHECK(out.supervisor.refused_check == QZ_CHECK_GYRO_CALIBRATED ||
+             out.supervisor.refused_check == QZ_CHECK_ESTIMATOR);
+}
+
+static void arming_needs_low_throttle_and_speed_command_reaches_all_motors(void)
+{
+    QzVehicle v = make();
+    QzVehicleOutputs out;
+    QzVehicleInputs in = at_rest(0u);
+    settle(&v, &in, &out);
+    in.arm = true;
     in.throttle = 0.5f;
     qz_step(&v, &in, &out);
     QZ_CHECK(!out.armed && (out.flags & QZ_VEHICLE_ARM_REFUSED));
-    in.time_us = 100000u;
+    QZ_CHECK(out.supervisor.refused_check == QZ_CHECK_THROTTLE_LOW);
+    in.time_us += 100000u;
+    in.arm = false; /* a refused request is asked again: off, then on */
     in.throttle = 0.0f;
     qz_step(&v, &in, &out);
+    in.time_us += 100000u;
+    in.arm = true;
+    qz_step(&v, &in, &out);
     QZ_CHECK(out.armed);
-    in.time_us = 200000u;
+    in.time_us += 100000u;
     in.throttle = 0.5f;
     qz_step(&v, &in, &out);
     const float min[4] = {5.4f, 5.4f, 5.5f, 6.0f};
@@ -70,7 +106,7 @@ static void arming_needs_low_throttle_and_speed_command_reaches_all_motors(void)
         QZ_CHECK_NEAR(out.motor_throttle[i], 0.5, 1e-5);
         QZ_CHECK_NEAR(out.esc.duty_pct[i], min[i] + 0.5f * (7.6f - min[i]), 1e-4);
     }
-    in.time_us = 300000u;
+    in.time_us += 100000u;
     in.arm = false; /* "off" from the ground station */
     qz_step(&v, &in, &out);
     QZ_CHECK(!out.armed);
@@ -133,7 +169,8 @@ static void a_rolling_table_is_integrated_from_adc_counts(void)
     float err = 2.0f * atan2f(sqrtf(e.x * e.x + e.y * e.y + e.z * e.z), fabsf(e.w));
     QZ_CHECK(err < 1e-4f);
     QZ_CHECK_NEAR(qz_quat_to_euler(out.q).phi * 57.29578f, 100.8, 0.5);
-    QZ_CHECK(out.flags == 0);
+    /* Noise-free counts that never change are what a frozen sensor gives: flagged, nothing else. */
+    QZ_CHECK(out.flags == QZ_VEHICLE_GYRO_STUCK);
 }
 
 static void bad_time_and_bad_throttle_are_flagged_and_safe(void)
@@ -150,16 +187,91 @@ static void bad_time_and_bad_throttle_are_flagged_and_safe(void)
     in.time_us = 3000000u; /* a 2 s gap: longer than the integrator's max_dt, not integrated */
     QZ_CHECK(qz_step(&v, &in, &out) == QZ_ERR_TIME);
     in.time_us = 3100000u;
+    settle(&v, &in, &out);
     in.arm = true;
     in.throttle = NAN;
     qz_step(&v, &in, &out);
     QZ_CHECK(out.flags & QZ_VEHICLE_THROTTLE_INVALID);
     QZ_CHECK(out.armed); /* NaN counts as zero throttle, so arming is allowed ... */
     QZ_CHECK_NEAR(out.esc.duty_pct[0], 5.4, 1e-5); /* ... and the motors idle */
-    in.time_us = 3200000u;
+    in.time_us += 100000u;
     in.gyro_counts[1] = 1023;
     qz_step(&v, &in, &out);
     QZ_CHECK(out.flags & QZ_VEHICLE_GYRO_SATURATED);
+}
+
+/* Kill and failsafes stop the motors in the tick they act: the stop pulse leaves with that tick's
+ * ESC output, so within one ESC period of the event. */
+static void kill_and_failsafes_stop_the_motors_in_the_same_tick(void)
+{
+    for (int cause = 0; cause < 4; cause++) {
+        QzVehicle v = make();
+        QzVehicleOutputs out;
+        QzVehicleInputs in = at_rest(0u);
+        settle(&v, &in, &out);
+        in.arm = true;
+        qz_step(&v, &in, &out);
+        in.time_us += 100000u;
+        in.throttle = 0.4f;
+        qz_step(&v, &in, &out);
+        QZ_CHECK(out.armed && out.esc.duty_pct[0] > 6.0f);
+        in.time_us += 100000u;
+        if (cause == 0) in.kill = true;
+        if (cause == 1) in.link_ok = false;
+        if (cause == 2) in.battery_v = 9.0f; /* 3 V per cell: below FS_MIN_BAT_V ... */
+        if (cause == 3) in.gyro_counts[2] = 0; /* railed: a gyro fault */
+        int ticks = 0;
+        do { /* ... for FS_BAT_S (2 s); a gyro fault for FS_GYRO_S (0.1 s) */
+            in.gyro_counts[0] = (uint16_t)(counts(0.0f) + (ticks & 1)); /* a live gyro's noise */
+            qz_step(&v, &in, &out);
+            in.time_us += 100000u;
+            ticks++;
+        } while (out.armed && ticks < 40);
+        QZ_CHECK(!out.armed);
+        QZ_CHECK(cause == 0 ? (out.supervisor.events & QZ_SUP_EVENT_KILLED) != 0u
+                            : (out.supervisor.events & QZ_SUP_EVENT_FAILSAFE) != 0u);
+        QZ_CHECK(cause != 2 || (ticks >= 20 && ticks <= 21));
+        for (int i = 0; i < 4; i++) {
+            QZ_CHECK_NEAR(out.esc.duty_pct[i], 5.0, 1e-6); /* the stop pulse, this tick */
+        }
+    }
+}
+
+static void a_frozen_gyro_is_a_fault(void)
+{
+    QzVehicle v = make();
+    QzVehicleOutputs out;
+    QzVehicleInputs in = at_rest(0u);
+    for (int k = 0; k < 6; k++) { /* identical counts for 0.6 s at 10 Hz */
+        qz_step(&v, &in, &out);
+        in.time_us += 100000u;
+    }
+    QZ_CHECK(out.flags & QZ_VEHICLE_GYRO_STUCK);
+    in.gyro_counts[0]++;
+    qz_step(&v, &in, &out);
+    QZ_CHECK(!(out.flags & QZ_VEHICLE_GYRO_STUCK));
+}
+
+static void motor_test_drives_one_motor_while_disarmed(void)
+{
+    QzVehicle v = make();
+    QzVehicleOutputs out;
+    QzVehicleInputs in = at_rest(0u);
+    in.motor_test = true;
+    in.motor_test_motor = 2;
+    in.motor_test_throttle = 0.9f; /* capped at MOT_TEST_MAX_THR, 0.2 */
+    in.motor_test_s = 1.0f;
+    qz_step(&v, &in, &out);
+    QZ_CHECK(!out.armed && out.supervisor.state == QZ_SUP_MOTOR_TEST);
+    QZ_CHECK_NEAR(out.esc.duty_pct[2], 5.5 + 0.2 * (7.6 - 5.5), 1e-4); /* motor 3's Table-2 range */
+    QZ_CHECK_NEAR(out.esc.duty_pct[0], 5.0, 1e-6);
+    in.motor_test = false;
+    for (int k = 0; k < 10; k++) { /* 1 s later it has ended by itself */
+        in.time_us += 100000u;
+        qz_step(&v, &in, &out);
+    }
+    QZ_CHECK(out.supervisor.state == QZ_SUP_DISARMED);
+    QZ_CHECK_NEAR(out.esc.duty_pct[2], 5.0, 1e-6);
 }
 
 static void invalid_settings_leave_the_vehicle_untouched(void)
@@ -186,7 +298,11 @@ static void invalid_settings_leave_the_vehicle_untouched(void)
 int main(void)
 {
     QZ_RUN(disarmed_vehicle_outputs_stop_pulses_whatever_the_throttle);
+    QZ_RUN(arming_waits_for_the_estimator);
     QZ_RUN(arming_needs_low_throttle_and_speed_command_reaches_all_motors);
+    QZ_RUN(kill_and_failsafes_stop_the_motors_in_the_same_tick);
+    QZ_RUN(a_frozen_gyro_is_a_fault);
+    QZ_RUN(motor_test_drives_one_motor_while_disarmed);
     QZ_RUN(default_estimator_finds_the_tilt_from_the_accelerometer_counts);
     QZ_RUN(a_rolling_table_is_integrated_from_adc_counts);
     QZ_RUN(bad_time_and_bad_throttle_are_flagged_and_safe);

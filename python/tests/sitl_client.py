@@ -6,6 +6,7 @@ spec, so the firmware's link is checked against a third-party implementation.
 
 from __future__ import annotations
 
+import json
 import os
 import socket
 import subprocess
@@ -32,6 +33,10 @@ class Sitl:
     def __init__(self, tmp_path: Path, *extra: str, key: bytes | None = None, scenario: str | None = None):
         self.port = free_udp_port()
         self.params = tmp_path / "params.json"
+        if not self.params.exists():
+            # A quick start: the estimator converges in 0.5 s and finds the bias after 0.3 s at rest,
+            # so the supervisor's arming checks pass about a second after boot (defaults: ~6 s).
+            self.params.write_text(json.dumps({"params": {"EST_TAU_ACC": 0.25, "EST_REST_TIME": 0.3, "EST_REST_TAU": 0.1}}))
         args = [*QUETZAL, "sitl", *([scenario] if scenario else []), "--gcs", f"udp:127.0.0.1:{self.port}",
                 "--params", str(self.params), *(() if "--verbose" in extra else ("--quiet",)), *(e for e in extra if e != "--verbose")]
         if key is not None:
@@ -47,6 +52,10 @@ class Sitl:
         hb = self.conn.wait_heartbeat(timeout=timeout)
         assert hb is not None, f"no heartbeat from the SITL; its output:\n{self.stop()}"
         return hb
+
+    def settle(self, seconds: float = 1.5) -> None:
+        """Linked and still until the arming checks can pass (the quick-start parameters above)."""
+        self.recv("NO_SUCH_MESSAGE", timeout=seconds)
 
     def send_gcs_heartbeat(self) -> None:
         self.conn.mav.heartbeat_send(mavutil.mavlink.MAV_TYPE_GCS, mavutil.mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)

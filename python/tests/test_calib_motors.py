@@ -235,7 +235,8 @@ def sim_bench():
         "scenario": {"duration_s": t, "seed": 1, "log_rate_hz": 1000.0},
         "mount": {"kind": "gimbal"},
         "airframe": {"internal_resistance_ohm": 1e-6, "capacity_ah": 1000.0},
-        "firmware": {"rate_hz": 1000.0, "esc": {"max_duty_pct": [10.0] * 4}},
+        # A motor bench: arming checks only for the link and a low throttle (no attitude to wait for).
+        "firmware": {"rate_hz": 1000.0, "esc": {"max_duty_pct": [10.0] * 4}, "supervisor": {"arm_checks": 6}},
         "script": script}, "motor-bench"))
     return log, [series(k + 1, log.esc_duty[:, k], log.motor_w[:, k] * RPM, t=log.t) for k in range(4)]
 

@@ -23,6 +23,9 @@ kind = "tether"
 [firmware]
 rate_hz = 100.0
 
+[firmware.supervisor]
+arm_checks = 6   # link and low throttle only: a 1.5 s hop cannot wait for the estimator
+
 [[script]]
 t_s = 0.2
 cmd = "arm"

@@ -104,7 +104,9 @@ def test_disarmed_in_the_air_it_falls_freely_and_lands_on_the_floor():
         "scenario": {"duration_s": 7.0, "seed": 1},
         "airframe": {"mass_kg": mass, "drag_linear_n_per_mps": drag, "gravity_mps2": g, "gear_height_m": gear,
                      "esc_start_duty_pct": 5.2, "esc_full_duty_pct": 7.6},
-        "firmware": {"rate_hz": 100.0, "esc": {"min_duty_pct": 5.4, "max_duty_pct": 7.6}},
+        # Arming checks for the link and a low throttle only: the fall, not the estimator, is tested.
+        "firmware": {"rate_hz": 100.0, "esc": {"min_duty_pct": 5.4, "max_duty_pct": 7.6},
+                     "supervisor": {"arm_checks": 6}},
         "script": [{"t_s": 0.5, "cmd": "arm"}, {"t_s": 1.0, "cmd": "throttle", "value": 0.4},
                    {"t_s": 2.5, "cmd": "disarm"}],
     }, "fall"))

@@ -158,6 +158,7 @@ def test_key_tables_match_the_c_structs():
     assert set(K.GYRO) - {"m", "b"} == names("QzGyroSettings")
     assert set(K.FIRMWARE) - {"rate_hz"} <= names("QzVehicleSettings")
     assert set(K.CONTROL) == names("QzControlSettings")
+    assert set(K.SUPERVISOR) == names("QzSupervisorSettings")
     assert [getattr(lib, f"QZ_FLIGHT_{m.upper()}") for m in K.MODES] == list(K.MODES.values())
     assert [getattr(lib, f"QS_FAULT_{f.upper()}") for f in K.FAULTS] == list(range(len(K.FAULTS)))
     assert [getattr(lib, f"QS_MOUNT_{k.upper()}") for k in K.MOUNT_KINDS] == [0, 1, 2, 3]

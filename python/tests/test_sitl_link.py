@@ -66,6 +66,7 @@ def test_parameter_list_is_complete_and_a_bad_set_echoes_the_old_value(sitl):
 
 def test_arm_throttle_moves_the_esc_pulses_then_disarm_stops_them(sitl):
     sitl.heartbeat()
+    sitl.settle()
     idle = stopped_pulses(sitl)
     ack = sitl.command(MAV_CMD_COMPONENT_ARM_DISARM, 1)
     assert ack is not None and ack.result == ACCEPTED
@@ -82,7 +83,7 @@ def test_arm_throttle_moves_the_esc_pulses_then_disarm_stops_them(sitl):
 
 def test_link_loss_disarms_within_the_failsafe_time(sitl):
     sitl.heartbeat()
-    sitl.recv("SYS_STATUS")  # a few GCS heartbeats first: arming needs the ground link
+    sitl.settle()  # GCS heartbeats first (arming needs the ground link), and a converged estimate
     ack = sitl.command(MAV_CMD_COMPONENT_ARM_DISARM, 1)
     assert ack is not None and ack.result == ACCEPTED
     assert sitl.recv("HEARTBEAT", condition=lambda m: m.base_mode & ARMED) is not None
@@ -112,6 +113,7 @@ def test_signing_rejects_an_unsigned_arm_and_accepts_a_signed_one(tmp_path):
     try:
         s.conn.setup_signing(key, sign_outgoing=False)
         s.heartbeat()
+        s.settle()
         ack = s.command(MAV_CMD_COMPONENT_ARM_DISARM, 1, timeout=1.5)
         assert ack is None or ack.result != ACCEPTED
         assert s.recv("HEARTBEAT", timeout=1.5, condition=lambda m: m.base_mode & ARMED) is None

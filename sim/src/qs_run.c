@@ -128,6 +128,8 @@ int qs_run(QsScenario *sc, QsLog *log, char *err, size_t err_len)
         in.arm = st.arm;
         in.throttle = (float)st.throttle;
         in.mode = st.mode;
+        in.link_ok = true; /* the script is the ground station, and it is always there */
+        in.battery_v = (float)sc->plant.s.vbat_v;
         for (int i = 0; i < 3; i++) {
             in.stick[i] = (float)st.stick[i];
         }

@@ -136,6 +136,9 @@ static void esc_gets_the_firmware_pulse_at_its_frame(void)
     /* Open loop on the stand: arm at 1 s, speed command 0.5 at 2 s; the 50 Hz ESC latches the new
      * pulse within 20 ms and the motors spin up. */
     QsScenario sc = scenario(QS_MOUNT_GIMBAL, 1000.0, 3.0);
+    /* This is about the ESC frame, not arming: the estimator needs 6 s to converge, so the two
+     * checks that wait for it are left out (test_vehicle.c tests them). */
+    sc.firmware.supervisor.arm_checks &= ~((1u << QZ_CHECK_GYRO_CALIBRATED) | (1u << QZ_CHECK_ESTIMATOR));
     QsCommand cmds[2] = {{1.0, QS_CMD_ARM, 0, {1.0, 0.0, 0.0}, 0.0},
                          {2.0, QS_CMD_THROTTLE, 0, {0.5, 0.0, 0.0}, 0.0}};
     sc.commands = cmds;

@@ -61,6 +61,7 @@ typedef struct {
     float dt_s;
     float k_pos, k_vel;        /* the accelerometer low-pass's integration gains */
     float k_rest;              /* ... for rest_filter_tau_s */
+    float k_rest_fast;         /* ... for the samples' own smoothing, rest_filter_tau_s / 5 */
     float k_bias_rest, k_bias_motion;
     /* State */
     QzQuat q_gyr;              /* body to quasi-inertial frame, strapdown */
@@ -70,7 +71,8 @@ typedef struct {
     float inv_norm;            /* 1 / |acc_lp_i|, tracked by a Newton step per sample, s^2/m */
     QzVec3 bias;               /* gyro bias estimate, rad/s, body */
     QzVec3 rate;               /* last bias-corrected body rate, rad/s */
-    QzVec3 rest_gyr_lp, rest_acc_lp;
+    QzVec3 rest_gyr_lp, rest_acc_lp;   /* slow means (rest_filter_tau_s) */
+    QzVec3 rest_gyr_f, rest_acc_f;     /* smoothed samples compared with them */
     float rest_s;              /* how long the rest criteria have held, s */
     float init_s;              /* time since the first accelerometer sample, s */
     bool initialised;

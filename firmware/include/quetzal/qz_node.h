@@ -2,7 +2,7 @@
  * The firmware application: what a board's main loop (or the SITL process)
  * runs once per IMU sample. It wraps the vehicle tick (qz_step) with the
  * ground link (MAVLink 2: telemetry, parameters, commands, manual control),
- * the parameter set and the link-loss failsafe.
+ * the parameter set; the vehicle's supervisor acts on link loss, which the node measures.
  *
  *   bytes from the radio ──► qz_link (parse, signing) ──► commands / params / sticks
  *                                                              │
@@ -28,11 +28,6 @@
 /* Room a port gives qz_node_step for the bytes of one tick (the node never writes more; what
  * does not fit waits for the next tick, telemetry first, replies never dropped). */
 #define QZ_NODE_TX_MIN_CAPACITY 512
-
-typedef enum {
-    QZ_FAILSAFE_DISARM = 0,       /* link loss while armed: disarm, stop pulse (the test-stand default) */
-    QZ_FAILSAFE_HOLD_THROTTLE = 1 /* keep the last throttle (tethered tests only) */
-} QzFailsafeAction;
 
 /* HEARTBEAT custom_mode values. */
 typedef enum {
@@ -71,7 +66,7 @@ typedef struct {
     QzVehicleOutputs vehicle;     /* this tick's vehicle outputs (ESC pulses to apply) */
     size_t tx_len;                /* bytes written to in->tx */
     bool link_ok;                 /* a ground heartbeat or MANUAL_CONTROL within the failsafe time */
-    bool failsafe;                /* the link-loss failsafe fired this tick */
+    bool failsafe;                /* a supervisor failsafe acted this tick (vehicle.supervisor.failsafe) */
     bool params_changed;          /* a parameter changed this tick (the store has been called) */
     uint32_t custom_mode;         /* reported in HEARTBEAT */
 } QzNodeOutputs;
@@ -86,9 +81,13 @@ typedef struct {
     float throttle;
     uint64_t last_ground_us;      /* last heartbeat or MANUAL_CONTROL from the ground */
     bool has_ground;
-    uint64_t motor_test_until_us; /* DO_MOTOR_TEST in progress until then (0: none) */
+    bool motor_test_request;      /* DO_MOTOR_TEST accepted: passed to the next vehicle tick, whose
+                                     supervisor caps and times it (throttle 0 stops a running one) */
     int8_t motor_test_motor;      /* 0..3 */
-    float motor_test_throttle;    /* [0, 1], capped by the MOTOR_TEST duty limit */
+    float motor_test_throttle;    /* [0, 1] as asked */
+    float motor_test_s;           /* as asked */
+    bool kill_request;            /* a kill for the next vehicle tick */
+    bool gyro_calibrated;         /* PREFLIGHT_CALIBRATION succeeded since boot */
     bool calibrate_gyro_pending;  /* PREFLIGHT_CALIBRATION accepted; run at rest */
     /* added with the link (qz_node*.c) */
     QzLinkSettings link_settings; /* derived from params with the vehicle settings */
@@ -98,7 +97,6 @@ typedef struct {
     uint64_t boot_us;             /* time of the first tick (time_boot_ms counts from it) */
     bool has_boot;
     bool was_armed;               /* armed after the previous tick (arm/disarm STATUSTEXT) */
-    bool link_lost_reported;      /* the failsafe already acted on this loss */
     bool arm_ack_pending;         /* an accepted arm request: ACKed after qz_step tried it */
     uint8_t arm_ack_system, arm_ack_component;
     uint32_t last_flags;          /* QzVehicleFlags of the previous tick (arming checks) */
@@ -114,7 +112,7 @@ QzStatus qz_node_init(QzNode *node, const QzParamStore *store, uint8_t system_id
 
 /*
  * One tick: parses in->rx, handles what came in (in arrival order), runs the
- * link-loss failsafe, runs qz_step with the resulting commands, writes the due
+ * link presence, runs qz_step with the resulting commands, writes the due
  * telemetry and replies to in->tx. Always fills *out with safe outputs.
  * QZ_ERR_ARG (outputs safe, nothing sent) for NULL pointers or a tx buffer
  * smaller than QZ_NODE_TX_MIN_CAPACITY.

@@ -20,7 +20,7 @@
 #include "qz_vehicle.h"
 
 /* Room for the table; qz_params.c checks at compile time that the table fits. */
-#define QZ_PARAMS_MAX 128
+#define QZ_PARAMS_MAX 160
 #define QZ_PARAM_NAME_LEN 16
 
 typedef enum {
@@ -46,9 +46,6 @@ typedef struct {
 /* Link and failsafe settings the parameters also carry (the node reads them). */
 typedef struct {
     float failsafe_timeout_s;     /* link loss: no ground heartbeat/MANUAL_CONTROL for this long */
-    uint32_t failsafe_action;     /* QzFailsafeAction */
-    float motor_test_max_throttle;/* DO_MOTOR_TEST cap, [0, 1] */
-    float motor_test_max_s;       /* DO_MOTOR_TEST longest run */
     float rate_hz[16];            /* telemetry rates by QzTelemetryStream (qz_link.h), Hz; 0: off */
 } QzLinkSettings;
 

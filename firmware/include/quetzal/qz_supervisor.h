@@ -78,7 +78,8 @@ typedef struct {
     bool gyro_fault;              /* this sample: NaN, saturated or stuck */
     bool estimator_converged;
     bool estimate_finite;
-    float tilt_rad;               /* angle between body z and the vertical */
+    float cos_tilt;               /* cosine of the angle between body z and the vertical (R33 of the
+                                     body-to-NED rotation: no trigonometry per tick) */
     float battery_v;              /* not finite or <= 0: unknown */
 } QzSupervisorFacts;
 
@@ -87,7 +88,8 @@ typedef struct {
     bool arm;                     /* an arm request arrived this step (the caller passes edges) */
     bool disarm;
     bool kill;                    /* stop the motors now, from any state */
-    bool motor_test;              /* start a test: motor, throttle, seconds below */
+    bool motor_test;              /* start a test: motor, throttle, seconds below (throttle 0 or no
+                                     time stops a running test) */
     int8_t motor_test_motor;      /* 0..3 */
     float motor_test_throttle;
     float motor_test_s;
@@ -115,6 +117,7 @@ typedef struct {
 
 typedef struct {
     QzSupervisorSettings settings;
+    float arm_cos_tilt, fs_cos_tilt; /* cosines of the tilt limits, derived at init */
     QzSupervisorState state;
     float gyro_fault_for_s;       /* how long the gyro fault has lasted */
     float battery_low_for_s;

@@ -8,6 +8,8 @@
  *                   -> OPEN_LOOP: the ground station's speed command to all motors (the paper);
  *                      STABILIZED / RATE: sticks -> qz_control (attitude -> rate PID -> torque)
  *                   -> qz_mixer -> thrust linearisation -> qz_esc (pulses)
+ * with qz_supervisor deciding, every tick, whether the motors may run: arming checks, failsafes,
+ * kill, and the motor test.
  *
  * The port owns the QzVehicle instance and calls qz_step once per gyro
  * sample with the time of that sample. Nothing here reads a clock.
@@ -26,6 +28,7 @@
 #include "qz_mixer.h"
 #include "qz_paper_attitude.h"
 #include "qz_status.h"
+#include "qz_supervisor.h"
 
 typedef enum {
     QZ_ESTIMATOR_QUETZAL = 0,     /* gyro + accelerometer, qz_ahrs */
@@ -52,7 +55,7 @@ typedef struct {
     QzEscSettings esc;
     uint32_t timer_clock_hz;      /* PWM timer tick rate, Hz */
     uint32_t timer_max_counts;    /* largest timer period, counts (0: no limit) */
-    float arm_max_throttle;       /* arming is refused above this throttle, [0, 1] */
+    QzSupervisorSettings supervisor; /* arming checks, failsafes, motor-test caps */
     QzControlSettings control;    /* STABILIZED and RATE (needs imu_rate_hz above twice its D cut-off) */
 } QzVehicleSettings;
 
@@ -62,10 +65,21 @@ typedef struct {
                                      after a few hours) */
     uint16_t gyro_counts[3];      /* raw ADC counts, x y z */
     uint16_t acc_counts[3];       /* raw accelerometer ADC counts, x y z */
-    bool arm;                     /* ground station: true = motors on, false = off */
+    bool arm;                     /* ground station: true = motors on, false = off (a rising edge asks
+                                     the supervisor to arm, a falling one disarms) */
+    bool arm_command;             /* an arm command arrived this tick: a request even if arm was
+                                     already true (after a refusal, a new command asks again) */
     float throttle;               /* ground station speed command, [0, 1] to all motors */
     uint8_t mode;                 /* QzFlightMode; an unknown or unavailable mode flies OPEN_LOOP */
     float stick[3];               /* roll, pitch, yaw sticks in [-1, 1] (STABILIZED, RATE) */
+    bool kill;                    /* stop the motors now, from any state */
+    bool link_ok;                 /* the ground link is present (the node measures it) */
+    float battery_v;              /* pack voltage, V; not finite or <= 0: unknown */
+    bool gyro_calibrated;         /* a gyro bias calibration was done (PREFLIGHT_CALIBRATION) */
+    bool motor_test;              /* start a motor test this tick (disarmed only) ... */
+    int8_t motor_test_motor;      /* ... of motor 0..3 ... */
+    float motor_test_throttle;    /* ... at this throttle (capped by the supervisor) ... */
+    float motor_test_s;           /* ... for this long (capped); throttle 0 or a disarm ends it */
 } QzVehicleInputs;
 
 typedef enum {
@@ -74,12 +88,13 @@ typedef enum {
     QZ_VEHICLE_TIME_REJECTED = 4,   /* the sample time did not advance (sample not used), or jumped
                                        (the paper's integrator skips the step; the estimator,
                                        at its fixed period, uses the sample after the gap) */
-    QZ_VEHICLE_ARM_REFUSED = 8,     /* an arm request was refused (throttle not low) */
+    QZ_VEHICLE_ARM_REFUSED = 8,     /* an arm request was refused (supervisor.refused_check says why) */
     QZ_VEHICLE_THROTTLE_INVALID = 16,/* the throttle command was not finite; treated as 0 */
     QZ_VEHICLE_MIXER_LIMITED = 32,  /* the mixer had to move collective or limit torque */
     QZ_VEHICLE_ACC_SATURATED = 64,  /* an accelerometer axis is at an ADC rail */
     QZ_VEHICLE_SAMPLE_REJECTED = 128,/* the estimator did not use this gyro or accelerometer sample */
-    QZ_VEHICLE_MODE_REFUSED = 256   /* the requested mode is unknown or unavailable: OPEN_LOOP flown */
+    QZ_VEHICLE_MODE_REFUSED = 256,  /* the requested mode is unknown or unavailable: OPEN_LOOP flown */
+    QZ_VEHICLE_GYRO_STUCK = 512     /* the gyro counts have not changed for QZ_GYRO_STUCK_MS */
 } QzVehicleFlags;
 
 typedef struct {
@@ -97,6 +112,8 @@ typedef struct {
     uint8_t mode;                 /* QzFlightMode flown this tick */
     QzVec3 rate_sp;               /* body-rate setpoint, rad/s (closed-loop modes; 0 otherwise) */
     QzVec3 torque_nm;             /* torque demand to the mixer, N*m */
+    QzSupervisorOutputs supervisor; /* state, events, refusal and failsafe of this tick */
+    bool gyro_calibrated;         /* as the supervisor saw it this tick */
     uint32_t flags;               /* QzVehicleFlags of this tick */
 } QzVehicleOutputs;
 
@@ -108,10 +125,18 @@ typedef struct {
     QzControl control;
     bool control_available;       /* the loop rate allows the controller (see settings.control) */
     uint8_t mixer_saturation;     /* QZ_CONTROL_SAT_* of the last tick, for anti-windup */
+    QzSupervisor supervisor;
+    bool arm_input;               /* the arm input of the last tick (edges are requests) */
+    bool rest_calibrated;         /* the estimator has estimated the bias at rest since boot */
+    uint16_t last_gyro_counts[3];
+    float gyro_same_s;            /* how long the gyro counts have not changed, s */
     uint64_t last_time_us;
     bool has_time;
     bool armed;
 } QzVehicle;
+
+/* A gyro whose counts do not change on any axis for this long is stuck (noise moves a live one). */
+#define QZ_GYRO_STUCK_MS 500
 
 /* The paper's vehicle: GAUI 330X, its gyros and ESCs, 10 Hz, Quetzal's estimator (the paper's
  * RK4 with h = 0.1 s selectable), a 1 MHz 32-bit timer. */
@@ -123,7 +148,7 @@ QzStatus qz_vehicle_init(QzVehicle *vehicle, const QzVehicleSettings *settings);
 /*
  * Runs one tick. Always fills *out with safe outputs: disarmed, or on any
  * fault that makes the command meaningless, the ESCs get the stop pulse.
- * Arming happens on a rising request only with throttle <= arm_max_throttle.
+ * Arming happens on a rising request when every enforced arming check passes (qz_supervisor).
  * Returns QZ_OK, or the attitude module's status for this sample.
  */
 QzStatus qz_step(QzVehicle *vehicle, const QzVehicleInputs *in, QzVehicleOutputs *out);

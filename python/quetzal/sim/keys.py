@@ -118,7 +118,6 @@ FIRMWARE = table(
     positive("rate_hz", high=100000.0),
     choice("estimator", quetzal=0, paper=1),
     refused("imu_rate_hz", "set [firmware] rate_hz instead: the IMU is sampled once per firmware tick"),
-    fraction("arm_max_throttle"),
     integer("timer_clock_hz", 1, 2**32 - 1),
     integer("timer_max_counts", 0, 2**32 - 1),
 )
@@ -168,6 +167,21 @@ AHRS = table(
     positive("gyro_range_rad_s"),
     positive("gravity_mps2"),
     nonneg("latency_s", high=0.1),
+)
+
+# QzSupervisorSettings: [firmware.supervisor] (docs/safety.md)
+SUPERVISOR = table(
+    integer("arm_checks", 0, 255),
+    fraction("arm_max_throttle"),
+    positive("arm_max_tilt_rad", high=3.1415927),
+    nonneg("arm_min_battery_v", high=100.0),
+    positive("fs_max_tilt_rad", high=3.1415927),
+    nonneg("fs_min_battery_v", high=100.0),
+    nonneg("gyro_fault_s", high=60.0),
+    nonneg("battery_fault_s", high=600.0),
+    Key("action", (5,), 0, 2, integer=True),
+    fraction("motor_test_max_throttle"),
+    nonneg("motor_test_max_s", high=600.0),
 )
 
 # QzControlSettings: [firmware.control] (docs/control.md)

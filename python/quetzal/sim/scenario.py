@@ -78,6 +78,7 @@ class Firmware:
     acc: Mapping[str, Any] = _empty()
     ahrs: Mapping[str, Any] = _empty()
     control: Mapping[str, Any] = _empty()
+    supervisor: Mapping[str, Any] = _empty()
 
 
 @dataclass(frozen=True)
@@ -163,7 +164,7 @@ def _parse(data, source, text, default_name) -> Scenario:
 
 
 def _firmware(data) -> Firmware:
-    top = section(data, "firmware", K.FIRMWARE, extra=("attitude", "esc", "gyro", "acc", "ahrs", "control"))
+    top = section(data, "firmware", K.FIRMWARE, extra=("attitude", "esc", "gyro", "acc", "ahrs", "control", "supervisor"))
     gyro = section(data.get("gyro", {}), "firmware.gyro", K.GYRO)
     if ("m" in gyro) != ("b" in gyro):
         raise Bad("firmware.gyro." + ("b" if "m" in gyro else "m"), "the paper's fit needs both m and b")
@@ -177,7 +178,8 @@ def _firmware(data) -> Firmware:
                     esc=_frozen(section(data.get("esc", {}), "firmware.esc", K.ESC)), gyro=_frozen(gyro),
                     acc=_frozen(section(data.get("acc", {}), "firmware.acc", K.ACC)),
                     ahrs=_frozen(section(data.get("ahrs", {}), "firmware.ahrs", K.AHRS)),
-                    control=_frozen(section(data.get("control", {}), "firmware.control", K.CONTROL)))
+                    control=_frozen(section(data.get("control", {}), "firmware.control", K.CONTROL)),
+                    supervisor=_frozen(section(data.get("supervisor", {}), "firmware.supervisor", K.SUPERVISOR)))
 
 
 def _mount(data) -> Mount:

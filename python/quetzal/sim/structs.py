@@ -119,6 +119,8 @@ def firmware_settings(sc: Scenario):
         assign(s.ahrs, name, value)
     for name, value in fw.control.items():
         assign(s.control, name, value)
+    for name, value in fw.supervisor.items():
+        assign(s.supervisor, name, value)
     s.imu_rate_hz = fw.rate_hz
     for name, value in fw.gyro.items():
         if name not in ("m", "b"):
@@ -133,6 +135,8 @@ def firmware_settings(sc: Scenario):
               ("firmware.acc", lib.qz_gyro_check_settings, "QzGyroSettings *", s.acc),
               ("firmware.esc", lib.qz_esc_check_settings, "QzEscSettings *", s.esc),
               ("firmware.control", lib.qz_control_check_settings, "QzControlSettings *", s.control))
+    if lib.qz_supervisor_init(ffi.new("QzSupervisor *"), ffi.new("QzSupervisorSettings *", s.supervisor)) != lib.QZ_OK:
+        raise ScenarioError(sc.source, "firmware.supervisor", "the supervisor refuses these settings; see docs/safety.md")
     for where, check, ctype, value in checks:
         if check(ffi.new(ctype, value)) != lib.QZ_OK:
             raise ScenarioError(sc.source, where, f"the firmware refuses these settings ({check.__name__}); "
