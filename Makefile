@@ -28,7 +28,8 @@ demo: deps venv
 
 # Calibrate, then verify: the rate-table run about x -> the paper's fit -> firmware parameters ->
 # the paper's verification run (also about x, so x is the axis that matters; y and z keep the
-# nominal scale and only their rest bias is calibrated).
+# nominal scale and only their rest bias is calibrated), and last the paper's stand test flown
+# closed loop in STABILIZED with that calibration (docs/modes.md).
 CAL_OUT := out/calibrated
 calibrated-demo: venv
 	$(VENV)/bin/quetzal sim scenarios/paper-rate-table.toml --out $(CAL_OUT)/rate-table --no-plots
@@ -37,6 +38,8 @@ calibrated-demo: venv
 	$(VENV)/bin/quetzal params $(CAL_OUT)/gyro.json --out $(CAL_OUT)/params.json --force
 	$(VENV)/bin/quetzal sim scenarios/paper-verification.toml --params $(CAL_OUT)/params.json \
 	    --out $(CAL_OUT)/verification
+	$(VENV)/bin/quetzal sim scenarios/stand-stabilized.toml --params $(CAL_OUT)/params.json \
+	    --out $(CAL_OUT)/stand-stabilized
 
 test: deps c-test arm-test fuzz-smoke py-test
 

@@ -15,6 +15,17 @@
 #include <stddef.h>
 #include <stdint.h>
 
+/* MAVLink's CRC-16/MCRF4XX by table, one lookup per byte where the library's own crc_accumulate
+ * spends a dozen shifts and masks; every frame in and out is checksummed byte by byte, so this is
+ * most of a frame's cost. HAVE_CRC_ACCUMULATE is the library's hook for exactly this (checksum.h);
+ * the table is in qz_link.c. */
+extern const uint16_t qz_crc_table[256];
+#define HAVE_CRC_ACCUMULATE
+static inline void crc_accumulate(uint8_t data, uint16_t *crcAccum)
+{
+    *crcAccum = (uint16_t)((*crcAccum >> 8) ^ qz_crc_table[(uint8_t)(*crcAccum ^ data)]);
+}
+
 #include "common/mavlink.h"
 #include "quetzal/qz_link.h"
 
@@ -55,8 +66,8 @@ typedef struct {
 typedef struct {
     /* mavlink_message_t is packed; aligned here so the payload's fields are at their natural
      * alignment for the decoders (a Cortex-M4 faults on unaligned float loads). */
-    _Alignas(8) mavlink_message_t rx_work; /* the frame being parsed */
-    _Alignas(8) mavlink_message_t rx_msg;  /* the last complete frame */
+    _Alignas(8) mavlink_message_t rx_msg;  /* the frame being parsed; complete when qz_link_next
+                                              returns true, until the next call (no copy out) */
     _Alignas(8) mavlink_message_t tx_msg;  /* the frame being packed */
     mavlink_status_t rx_status;
     mavlink_status_t tx_status;   /* .signing points at signing while it is on (set each tick) */
@@ -74,6 +85,13 @@ typedef struct {
     uint8_t text_head, text_count;
     uint64_t next_due_us[QZ_STREAM_COUNT]; /* telemetry schedule, tick time */
     bool schedule_set;
+    /* Derived from the SR_* rates, again on every tick in which a parameter changed (the only way
+     * the rates change), so a tick with nothing due costs no scan and no division. */
+    uint64_t period_us[QZ_STREAM_COUNT];
+    uint8_t streams_on;           /* bit per stream whose rate is above 0 */
+    uint8_t streams_off;          /* bit per stream that was off at the last scan */
+    uint64_t streams_due_us;      /* earliest next_due_us of the streams after the heartbeat that are on */
+    uint64_t last_tick_us;        /* the previous tick's time (an off stream's next_due_us) */
     int32_t param_list_next;      /* next index of a PARAM_REQUEST_LIST being streamed; -1 none */
     uint8_t param_list_system, param_list_component;
     uint64_t unsigned_notice_us;  /* last STATUSTEXT about rejected unsigned messages */
@@ -82,6 +100,7 @@ typedef struct {
     bool hb_armed;                /* the armed bit of the last HEARTBEAT sent */
 } QzLinkState;
 
+_Static_assert(QZ_STREAM_COUNT <= 8, "streams_on and streams_off hold a bit per stream");
 _Static_assert(sizeof(QzLinkState) <= sizeof(QzLink), "QzLink storage is too small: raise QZ_LINK_STORAGE_WORDS");
 _Static_assert(_Alignof(QzLinkState) <= _Alignof(QzLink), "QzLink storage is not aligned enough");
 

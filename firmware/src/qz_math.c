@@ -177,3 +177,8 @@ QzQuat qz_quat_integrate(QzQuat q, QzVec3 omega_body, float dt)
 {
     return qz_quat_normalized(qz_quat_mul(q, qz_quat_from_rotvec(qz_vec3_scale(omega_body, dt))));
 }
+
+float qz_us_to_s(uint64_t us)
+{
+    return (us <= UINT32_MAX ? (float)(uint32_t)us : (float)us) * 1e-6f;
+}

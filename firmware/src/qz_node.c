@@ -57,7 +57,7 @@ static bool link_ok(const QzNode *n, uint64_t time_us)
     if (!n->has_ground || time_us < n->last_ground_us) {
         return n->has_ground;
     }
-    return (float)(time_us - n->last_ground_us) * 1e-6f <= n->link_settings.failsafe_timeout_s;
+    return qz_us_to_s(time_us - n->last_ground_us) <= n->link_settings.failsafe_timeout_s;
 }
 
 /* Nothing runs on bad arguments: the motors get the stop pulse and the vehicle is disarmed. */
@@ -90,12 +90,14 @@ QzStatus qz_node_step(QzNode *node, const QzNodeInputs *in, QzNodeOutputs *out)
         safe_outputs(node, &(QzNodeOutputs){0});
         return QZ_ERR_ARG;
     }
-    memset(out, 0, sizeof *out);
     if (node == NULL || in == NULL || in->tx == NULL || in->tx_capacity < QZ_NODE_TX_MIN_CAPACITY ||
         (in->rx == NULL && in->rx_len > 0u)) {
+        memset(out, 0, sizeof *out);
         safe_outputs(node, out);
         return QZ_ERR_ARG;
     }
+    /* No memset on the normal path (160 instructions a tick on the M4): qz_step fills every vehicle
+     * output, and every node output is set below. */
     QzLinkState *l = qz_node_link(node);
     qz_link_begin_tick(l, in->time_us);
     if (!node->has_boot) {

@@ -32,7 +32,7 @@ static QzStatus commit(QzNode *n, const QzParams *cand, bool vehicle_changed, bo
     }
     n->params = *cand;
     n->link_settings = ls;
-    qz_node_link(n)->params_changed = true;
+    qz_node_link(n)->params_changed = true; /* also what makes qz_node_tx.c re-derive the SR_* periods */
     if (save && n->store.save != NULL &&
         n->store.save(n->store.ctx, n->params.value, qz_params_count()) != 0) {
         qz_link_text(qz_node_link(n), MAV_SEVERITY_WARNING, "Params: the store failed to save");

@@ -71,38 +71,74 @@ static bool reply(QzTxContext *c, const QzReply *r)
     return true;
 }
 
+/* The rates' derived values (a division each), on the first tick and whenever a parameter changed. */
+static void derive_rates(QzLinkState *l, const QzLinkSettings *ls)
+{
+    l->streams_on = 0u;
+    for (int s = 0; s < QZ_STREAM_COUNT; s++) {
+        float hz = ls->rate_hz[s];
+        l->period_us[s] = hz > 0.0f ? (uint64_t)(1e6f / hz) : 0u;
+        l->streams_on = (uint8_t)(l->streams_on | (hz > 0.0f ? 1u << s : 0u));
+    }
+}
+
 /* Due streams are sent once; a stream that fell behind restarts its period rather than bursting. */
 static bool stream(QzTxContext *c, int s)
 {
+    QzLinkState *l = c->l;
     uint64_t now = c->in->time_us;
-    float hz = c->n->link_settings.rate_hz[s];
-    if (!(hz > 0.0f)) {
-        c->l->next_due_us[s] = now;
+    if ((l->streams_on & (1u << s)) == 0u) {
+        l->next_due_us[s] = now;
         return true;
     }
-    if (now < c->l->next_due_us[s]) {
+    if (now < l->next_due_us[s]) {
         return true;
     }
     if (!qz_node_send_row(c, (size_t)s)) {
         return false;
     }
-    uint64_t period = (uint64_t)(1e6f / hz);
-    c->l->next_due_us[s] += period;
-    if (c->l->next_due_us[s] <= now) {
-        c->l->next_due_us[s] = now + period;
+    uint64_t period = l->period_us[s];
+    l->next_due_us[s] += period;
+    if (l->next_due_us[s] <= now) {
+        l->next_due_us[s] = now + period;
     }
     return true;
+}
+
+/* The streams after the heartbeat, and the earliest time one of them is due: until then (and while
+ * no parameter changes) the scan is skipped. A stream that was off counts as having been scanned
+ * at every tick meanwhile, which set its next_due_us to the tick's time. */
+static void streams(QzTxContext *c)
+{
+    QzLinkState *l = c->l;
+    uint64_t due = UINT64_MAX;
+    for (int s = QZ_STREAM_HEARTBEAT + 1; s < QZ_STREAM_COUNT; s++) {
+        unsigned bit = 1u << s;
+        if ((l->streams_on & l->streams_off & bit) != 0u) {
+            l->next_due_us[s] = l->last_tick_us;
+        }
+        stream(c, s);
+        if ((l->streams_on & bit) != 0u && l->next_due_us[s] < due) {
+            due = l->next_due_us[s];
+        }
+    }
+    l->streams_off = (uint8_t)~l->streams_on;
+    l->streams_due_us = due;
 }
 
 void qz_node_transmit(QzNode *n, const QzNodeInputs *in, const QzNodeOutputs *out, QzTx *tx)
 {
     QzTxContext c = {n, qz_node_link(n), in, out, tx};
     QzLinkState *l = c.l;
+    bool rescan = !l->schedule_set || l->params_changed;
     if (!l->schedule_set) {
         for (int s = 0; s < QZ_STREAM_COUNT; s++) {
             l->next_due_us[s] = in->time_us;
         }
         l->schedule_set = true;
+    }
+    if (rescan) {
+        derive_rates(l, &n->link_settings);
     }
     /* An arm or disarm is announced at once, ahead of the STATUSTEXT that says why. */
     if (out->vehicle.armed != l->hb_armed) {
@@ -129,7 +165,8 @@ void qz_node_transmit(QzNode *n, const QzNodeInputs *in, const QzNodeOutputs *ou
             l->param_list_next = -1;
         }
     }
-    for (int s = QZ_STREAM_HEARTBEAT + 1; s < QZ_STREAM_COUNT; s++) {
-        stream(&c, s);
+    if (rescan || in->time_us >= l->streams_due_us) {
+        streams(&c);
     }
+    l->last_tick_us = in->time_us;
 }

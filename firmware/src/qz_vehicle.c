@@ -74,7 +74,7 @@ static QzStatus update_paper(QzVehicle *v, const QzVehicleInputs *in, QzVec3 rat
     if (!v->has_time) {
         return QZ_OK;
     }
-    float dt = (float)(in->time_us - v->last_time_us) * 1e-6f;
+    float dt = qz_us_to_s(in->time_us - v->last_time_us);
     QzStatus status = qz_paper_attitude_update(&v->attitude, rate, dt);
     if (status == QZ_ERR_TIME) {
         *flags |= QZ_VEHICLE_TIME_REJECTED;
@@ -196,7 +196,7 @@ QzStatus qz_step(QzVehicle *v, const QzVehicleInputs *in, QzVehicleOutputs *out)
             /* The estimator runs at the fixed IMU period; a gap of more than two periods means
              * lost samples: reported, and the new sample is still used. */
             if (v->has_time &&
-                (float)(in->time_us - v->last_time_us) * 1e-6f * v->settings.imu_rate_hz > 2.0f) {
+                qz_us_to_s(in->time_us - v->last_time_us) * v->settings.imu_rate_hz > 2.0f) {
                 flags |= QZ_VEHICLE_TIME_REJECTED;
                 status = QZ_ERR_TIME;
             }

@@ -10,6 +10,7 @@
 #define QZ_MATH_H
 
 #include <stdbool.h>
+#include <stdint.h>
 
 typedef struct {
     float x, y, z;
@@ -26,6 +27,10 @@ typedef struct {
 QzVec3 qz_vec3(float x, float y, float z);
 QzVec3 qz_vec3_add(QzVec3 a, QzVec3 b);
 QzVec3 qz_vec3_sub(QzVec3 a, QzVec3 b);
+
+/* A time difference in microseconds as seconds. Differences under 2^32 us (71 minutes) convert
+ * through 32 bits: the same float, without the 64-bit conversion a Cortex-M4 calls a library for. */
+float qz_us_to_s(uint64_t us);
 QzVec3 qz_vec3_scale(QzVec3 a, float s);
 float qz_vec3_dot(QzVec3 a, QzVec3 b);
 QzVec3 qz_vec3_cross(QzVec3 a, QzVec3 b);
