@@ -62,6 +62,7 @@ QzStatus qz_vehicle_init(QzVehicle *v, const QzVehicleSettings *s)
         v->last_gyro_counts[i] = 0u;
     }
     v->gyro_same_s = 0.0f;
+    v->gyro_same_n = 0u;
     v->last_time_us = 0u;
     v->has_time = false;
     v->armed = false;

@@ -4,17 +4,17 @@
 
 #include <math.h>
 
-/* Counts unchanged on all axes for QZ_GYRO_STUCK_MS: a live sensor's noise always moves at least
- * one axis by a count within that time; a frozen ADC or a dead sensor does not. */
+/* Counts unchanged on all axes for QZ_GYRO_STUCK_MS and QZ_GYRO_STUCK_SAMPLES (see qz_vehicle.h). */
 static bool gyro_stuck(QzVehicle *v, const QzVehicleInputs *in, float dt_s)
 {
     bool same = in->gyro_counts[0] == v->last_gyro_counts[0] && in->gyro_counts[1] == v->last_gyro_counts[1] &&
                 in->gyro_counts[2] == v->last_gyro_counts[2];
     v->gyro_same_s = same ? v->gyro_same_s + dt_s : 0.0f;
+    v->gyro_same_n = same ? (uint16_t)(v->gyro_same_n < UINT16_MAX ? v->gyro_same_n + 1u : UINT16_MAX) : 0u;
     for (int i = 0; i < 3; i++) {
         v->last_gyro_counts[i] = in->gyro_counts[i];
     }
-    return v->gyro_same_s * 1000.0f >= (float)QZ_GYRO_STUCK_MS;
+    return v->gyro_same_s * 1000.0f >= (float)QZ_GYRO_STUCK_MS && v->gyro_same_n >= QZ_GYRO_STUCK_SAMPLES;
 }
 
 static bool finite3(QzVec3 a) { return isfinite(a.x) && isfinite(a.y) && isfinite(a.z); }

@@ -169,8 +169,7 @@ static void a_rolling_table_is_integrated_from_adc_counts(void)
     float err = 2.0f * atan2f(sqrtf(e.x * e.x + e.y * e.y + e.z * e.z), fabsf(e.w));
     QZ_CHECK(err < 1e-4f);
     QZ_CHECK_NEAR(qz_quat_to_euler(out.q).phi * 57.29578f, 100.8, 0.5);
-    /* Noise-free counts that never change are what a frozen sensor gives: flagged, nothing else. */
-    QZ_CHECK(out.flags == QZ_VEHICLE_GYRO_STUCK);
+    QZ_CHECK(out.flags == 0); /* 5 s of unchanged counts at 10 Hz is not yet a frozen gyro */
 }
 
 static void bad_time_and_bad_throttle_are_flagged_and_safe(void)
@@ -242,10 +241,13 @@ static void a_frozen_gyro_is_a_fault(void)
     QzVehicle v = make();
     QzVehicleOutputs out;
     QzVehicleInputs in = at_rest(0u);
-    for (int k = 0; k < 6; k++) { /* identical counts for 0.6 s at 10 Hz */
+    for (int k = 0; k < 250; k++) { /* 249 repeats of the first counts, 24.9 s at 10 Hz: quiet, maybe */
         qz_step(&v, &in, &out);
         in.time_us += 100000u;
     }
+    QZ_CHECK(!(out.flags & QZ_VEHICLE_GYRO_STUCK));
+    qz_step(&v, &in, &out); /* the 250th: frozen */
+    in.time_us += 100000u;
     QZ_CHECK(out.flags & QZ_VEHICLE_GYRO_STUCK);
     in.gyro_counts[0]++;
     qz_step(&v, &in, &out);

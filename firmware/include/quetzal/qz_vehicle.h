@@ -94,7 +94,7 @@ typedef enum {
     QZ_VEHICLE_ACC_SATURATED = 64,  /* an accelerometer axis is at an ADC rail */
     QZ_VEHICLE_SAMPLE_REJECTED = 128,/* the estimator did not use this gyro or accelerometer sample */
     QZ_VEHICLE_MODE_REFUSED = 256,  /* the requested mode is unknown or unavailable: OPEN_LOOP flown */
-    QZ_VEHICLE_GYRO_STUCK = 512     /* the gyro counts have not changed for QZ_GYRO_STUCK_MS */
+    QZ_VEHICLE_GYRO_STUCK = 512     /* the gyro counts have not changed (QZ_GYRO_STUCK_MS and _SAMPLES) */
 } QzVehicleFlags;
 
 typedef struct {
@@ -130,13 +130,17 @@ typedef struct {
     bool rest_calibrated;         /* the estimator has estimated the bias at rest since boot */
     uint16_t last_gyro_counts[3];
     float gyro_same_s;            /* how long the gyro counts have not changed, s */
+    uint16_t gyro_same_n;         /* ... and for how many samples (saturating) */
     uint64_t last_time_us;
     bool has_time;
     bool armed;
 } QzVehicle;
 
-/* A gyro whose counts do not change on any axis for this long is stuck (noise moves a live one). */
+/* A gyro whose counts do not change on any axis for this long, and for this many samples, is stuck:
+ * noise of a count or more per sample moves a live one within a few samples at a kHz, while at the
+ * paper's 10 Hz a quiet sensor's counts may repeat for seconds, so both must hold. */
 #define QZ_GYRO_STUCK_MS 500
+#define QZ_GYRO_STUCK_SAMPLES 250
 
 /* The paper's vehicle: GAUI 330X, its gyros and ESCs, 10 Hz, Quetzal's estimator (the paper's
  * RK4 with h = 0.1 s selectable), a 1 MHz 32-bit timer. */

@@ -78,12 +78,17 @@ class _Watch:
         return tx
 
 
+# The estimator converges in 0.5 s and finds the gyro bias after 0.3 s at rest with these, so the
+# supervisor's arming checks pass about a second after boot (the defaults take about 6 s).
+QUICK_START = {"EST_TAU_ACC": 0.25, "EST_REST_TIME": 0.3, "EST_REST_TAU": 0.1}
+
+
 def _engine(tmp: Path, params: dict):
     from quetzal.sitl.cli_sitl import DEFAULT_SCENARIO
     from quetzal.sitl.engine import Engine
 
     path = tmp / "params.json"
-    path.write_text(json.dumps({"params": params}))
+    path.write_text(json.dumps({"params": {**QUICK_START, **params}}))
     return Engine(DEFAULT_SCENARIO, path)
 
 
@@ -101,7 +106,7 @@ def latency(rate_hz: float, steps: int = 20) -> Latency:
         def ground():
             conn.wait_heartbeat(timeout=5)
             hb = lambda: conn.mav.heartbeat_send(mavutil.mavlink.MAV_TYPE_GCS, 0, 0, 0, 0)  # noqa: E731
-            for _ in range(3):
+            for _ in range(15):  # linked and still for 1.5 s: the arming checks can pass
                 hb()
                 time.sleep(0.1)
             conn.mav.command_long_send(1, 1, 400, 0, 1, 0, 0, 0, 0, 0, 0)
@@ -114,7 +119,7 @@ def latency(rate_hz: float, steps: int = 20) -> Latency:
 
         client = threading.Thread(target=ground, daemon=True)
         client.start()
-        serve(watch, transport, duration_s=0.9 + (steps + 1) * 0.3 + 0.5, quiet=True)
+        serve(watch, transport, duration_s=2.1 + (steps + 1) * 0.3 + 0.5, quiet=True)
         client.join(timeout=5)
         transport.close()
         conn.close()
