@@ -138,6 +138,7 @@ static const Entry kTable[] = {
     VF("CTL_YAW_RATE", control.stab_yaw_rate_rad_s, "rad/s", 1e-3f, 100.0f),
     CTL3("CTL_ACRO_", control.acro_rate_rad_s, "rad/s", 1e-3f, 100.0f),
     VF("MOT_THR_FAC", control.thrust_model_factor, "", 0.0f, 1.0f),
+    VF("BAT_V_REF", battery_ref_v, "V", 0.0f, 100.0f),
     /* Link-loss failsafe, motor test caps, telemetry rates. */
     LF("FS_LINK_TIMEOUT", failsafe_timeout_s, "s", 0.1f, 60.0f),
     LF("SR_HEARTBEAT", rate_hz[0], "Hz", 0.2f, 10.0f),

@@ -20,6 +20,7 @@ QzVehicleSettings qz_vehicle_default_settings(void)
     s.timer_max_counts = 0u;
     s.supervisor = qz_supervisor_default_settings();
     s.control = qz_control_default_settings();
+    s.battery_ref_v = 12.0f; /* the 3S pack under a hover load, fresh (docs/airframe.md) */
     return s;
 }
 
@@ -43,6 +44,7 @@ QzStatus qz_vehicle_init(QzVehicle *v, const QzVehicleSettings *s)
         qz_esc_output_at(&s->esc, false, idle, s->imu_rate_hz, s->timer_clock_hz, s->timer_max_counts,
                          &probe) != QZ_OK ||
         qz_supervisor_init(&supervisor, &s->supervisor) != QZ_OK ||
+        !(s->battery_ref_v >= 0.0f && s->battery_ref_v <= 100.0f) ||
         qz_control_check_settings(&s->control) != QZ_OK) {
         return QZ_ERR_ARG;
     }
@@ -127,6 +129,23 @@ static uint8_t flight_mode(const QzVehicle *v, uint8_t requested, const QzVehicl
     return QZ_FLIGHT_OPEN_LOOP;
 }
 
+/* A rotor's speed is about Kv * V * throttle, so its thrust for a throttle falls with the square of
+ * a sagging pack's voltage; scaling the throttles by V_ref / V keeps it (at most +50 %, so a bad
+ * voltage reading cannot run the motors away; an unknown or low-confidence reading changes nothing). */
+static void compensate_sag(const QzVehicle *v, float battery_v, float throttle[QZ_MOTOR_COUNT])
+{
+    const float ref = v->settings.battery_ref_v;
+    if (!(ref > 0.0f) || !(battery_v > 0.5f * ref) || !(battery_v < ref)) {
+        return;
+    }
+    float k = ref / battery_v;
+    k = k < 1.5f ? k : 1.5f;
+    for (int i = 0; i < QZ_MOTOR_COUNT; i++) {
+        float t = throttle[i] * k;
+        throttle[i] = t < 1.0f ? t : 1.0f;
+    }
+}
+
 /* Collective and torque -> mixer -> per-motor throttle. OPEN_LOOP is the paper's stand test (one
  * speed command, no torque, thrust ~ throttle^2); the closed-loop modes run qz_control, whose
  * thrust model maps the same throttle to the same collective when its factor is 1. */
@@ -169,6 +188,7 @@ static void fly(QzVehicle *v, const QzVehicleInputs *in, float throttle, QzVehic
         }
     } else {
         qz_control_motor_throttle(&out->mix, cs->thrust_model_factor, out->motor_throttle);
+        compensate_sag(v, in->battery_v, out->motor_throttle);
     }
 }
 

@@ -57,6 +57,9 @@ typedef struct {
     uint32_t timer_max_counts;    /* largest timer period, counts (0: no limit) */
     QzSupervisorSettings supervisor; /* arming checks, failsafes, motor-test caps */
     QzControlSettings control;    /* STABILIZED and RATE (needs imu_rate_hz above twice its D cut-off) */
+    float battery_ref_v;          /* closed-loop modes scale the motor throttles by battery_ref_v / the
+                                     measured pack voltage (motor speed ~ Kv * V * throttle), so a
+                                     sagging pack gives the same thrust; 0: off, V */
 } QzVehicleSettings;
 
 typedef struct {

@@ -120,6 +120,7 @@ FIRMWARE = table(
     refused("imu_rate_hz", "set [firmware] rate_hz instead: the IMU is sampled once per firmware tick"),
     integer("timer_clock_hz", 1, 2**32 - 1),
     integer("timer_max_counts", 0, 2**32 - 1),
+    nonneg("battery_ref_v", high=100.0),
 )
 ATTITUDE = table(positive("step_s", high=10.0), choice("rates", hold=0, linear=1), positive("max_dt_s"))
 ESC = table(
