@@ -53,8 +53,10 @@ class Impulse:
 @dataclass(frozen=True)
 class Hover:
     esc: str
-    tilt_rms_deg: float
+    tilt_rms_deg: float        # true tilt, RMS
     tilt_max_deg: float
+    tilt_wobble_deg: float     # RMS of the true roll and pitch about their means: the control part
+    estimate_rms_deg: float    # the firmware's own tilt estimate, RMS: what the loop holds level
     height_m: float
 
 
@@ -133,9 +135,15 @@ def hover(esc_name: str, esc: dict) -> Hover:
     log = sim.run(_scenario(esc, [], {"kind": "tether", "tether_length_m": 1.0}, 30.0, throttle=0.30))
     t, q = np.asarray(log.t), np.asarray(log.q)
     last = t >= t[-1] - 10.0
-    tilt = np.degrees(np.arccos(np.clip(1 - 2 * (q[:, 1] ** 2 + q[:, 2] ** 2), -1.0, 1.0)))
-    return Hover(esc_name, float(np.sqrt(np.mean(tilt[last] ** 2))), float(tilt[last].max()),
-                 float(-np.asarray(log.pos)[last, 2].mean()))
+    def tilt(qq):
+        return np.degrees(np.arccos(np.clip(1 - 2 * (qq[:, 1] ** 2 + qq[:, 2] ** 2), -1.0, 1.0)))
+
+    true = tilt(q)
+    rp = _roll_pitch_deg(q)[last]
+    wobble = float(np.sqrt(np.mean(np.sum((rp - rp.mean(axis=0)) ** 2, axis=1))))
+    est = tilt(np.asarray(log.q_est))
+    return Hover(esc_name, float(np.sqrt(np.mean(true[last] ** 2))), float(true[last].max()), wobble,
+                 float(np.sqrt(np.mean(est[last] ** 2))), float(-np.asarray(log.pos)[last, 2].mean()))
 
 
 def run() -> ControlBench:
@@ -160,8 +168,10 @@ def format_result(r: ControlBench, text_table) -> str:
            text_table(["ESC output", "peak deg", "recovered after s"],
                       [[i.esc, f"{i.peak_deg:.2f}", f"{i.recover_s:.3f}"] for i in r.impulses]
                       + [["target", "", f"<= {T['impulse_recover_s']}"]]),
-           "", "hover on a 1 m tether (last 10 s of 30)",
-           text_table(["ESC output", "tilt RMS deg", "tilt max deg", "height m"],
-                      [[h.esc, f"{h.tilt_rms_deg:.2f}", f"{h.tilt_max_deg:.2f}", f"{h.height_m:.2f}"]
-                       for h in r.hovers] + [["target", f"<= {T['hover_rms_deg']}", "", ""]])]
+           "", "hover on a 1 m tether (last 10 s of 30); true tilt, its wobble about the mean, and the firmware's "
+               "own estimate (the difference: the uncalibrated accelerometer's offset)",
+           text_table(["ESC output", "tilt RMS deg", "tilt max deg", "wobble RMS deg", "estimate RMS deg", "height m"],
+                      [[h.esc, f"{h.tilt_rms_deg:.2f}", f"{h.tilt_max_deg:.2f}", f"{h.tilt_wobble_deg:.2f}",
+                        f"{h.estimate_rms_deg:.2f}", f"{h.height_m:.2f}"]
+                       for h in r.hovers] + [["target", f"<= {T['hover_rms_deg']}", "", "", "", ""]])]
     return "\n".join(out)
