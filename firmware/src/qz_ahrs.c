@@ -85,3 +85,8 @@ QzQuat qz_ahrs_quat_zup(const QzAhrs *a) { return qz_quat_mul(qz_quat_conj(kZupT
 bool qz_ahrs_at_rest(const QzAhrs *a) { return a->rest_s >= a->settings.rest_time_s; }
 
 bool qz_ahrs_converged(const QzAhrs *a) { return a->initialised && a->init_s >= 2.0f * a->settings.tau_acc_s; }
+
+void qz_ahrs_hold_rest(QzAhrs *ahrs)
+{
+    ahrs->rest_s = 0.0f;
+}

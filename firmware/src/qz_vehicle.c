@@ -91,6 +91,11 @@ static void update_ahrs(QzVehicle *v, const QzVehicleOutputs *out, uint32_t *fla
 {
     QzVec3 gyr = out->gyro.saturated != 0 ? (QzVec3){NAN, NAN, NAN} : out->gyro.rate;
     QzVec3 acc = out->acc.saturated != 0 ? (QzVec3){NAN, NAN, NAN} : out->acc.rate;
+    /* Armed, the vehicle is never at rest, however still it hovers: a slow swing on a tether or
+     * the stand must not be learned as gyro bias (it was, all the time, in the tethered hover). */
+    if (v->armed) {
+        qz_ahrs_hold_rest(&v->ahrs);
+    }
     qz_ahrs_update(&v->ahrs, gyr, acc);
     if (v->ahrs.flags != 0) {
         *flags |= QZ_VEHICLE_SAMPLE_REJECTED;

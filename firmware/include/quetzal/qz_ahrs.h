@@ -98,6 +98,11 @@ QzQuat qz_ahrs_quat(const QzAhrs *ahrs);
 /* The same attitude to an earth frame with z up (ENU-like: x, y swapped, z flipped from NED). */
 QzQuat qz_ahrs_quat_zup(const QzAhrs *ahrs);
 
+/* Tells the estimator that the sensor is not at rest whatever it measures (a vehicle with its
+ * motors running): the rest detector starts over, so no slow motion is learned as gyro bias at the
+ * fast rest rate; the slow in-motion bias estimate goes on. Call before each such update. */
+void qz_ahrs_hold_rest(QzAhrs *ahrs);
+
 /* True while the rest detector holds. */
 bool qz_ahrs_at_rest(const QzAhrs *ahrs);
 
