@@ -99,7 +99,7 @@ if(CMAKE_CROSSCOMPILING)
         -nostartfiles --specs=rdimon.specs "-T${QZ_LINKER_SCRIPT}")
 
     # Instruction counts of the hot functions (make bench runs it under QEMU with -icount).
-    add_executable(bench_m4 "${QZ_PORT_DIR}/bench_m4.c")
+    add_executable(bench_m4 "${QZ_PORT_DIR}/bench_m4.c" "${QZ_PORT_DIR}/bench_m4_flight.c")
     target_compile_options(bench_m4 PRIVATE ${QZ_WARNINGS} -Wno-double-promotion)
     target_link_libraries(bench_m4 PRIVATE quetzal_core m qz_qemu_m4)
     set_property(TARGET bench_m4 APPEND PROPERTY LINK_DEPENDS "${QZ_LINKER_SCRIPT}")
