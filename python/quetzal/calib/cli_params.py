@@ -27,6 +27,8 @@ def register(subparsers) -> None:
                     "scenario. An axis the calibration left uncalibrated keeps the nominal scale, with a note.")
     p.add_argument("calibration", metavar="CAL.json", help="gyro calibration from quetzal calibrate gyro")
     p.add_argument("motors", metavar="MOTORS.json", nargs="?", help="motor calibration from quetzal calibrate motors")
+    p.add_argument("--acc", metavar="ACC.json", help="accelerometer calibration from quetzal calibrate acc "
+                   "(writes firmware.acc with the C core's accelerometer chain)")
     p.add_argument("--out", metavar="PARAMS.json", required=True, help="the parameter file to write")
     p.add_argument("--scenario", metavar="SCENARIO",
                    help="take the firmware's ADC chain from this scenario's [firmware.gyro] (default: the C defaults)")
@@ -76,11 +78,12 @@ def run(args) -> int:
         raise UsageError(f"cannot write {args.out!r}: its folder does not exist", PROG)
     cal = _read_json(args.calibration)
     motors = _read_json(args.motors) if args.motors else None
+    acc = _read_json(args.acc) if getattr(args, "acc", None) else None
     chain = _chain(args.scenario)
     sources = {"gyro": args.calibration, **({"motors": args.motors} if args.motors else {}),
-               **({"chain": args.scenario} if args.scenario else {})}
+               **({"chain": args.scenario} if args.scenario else {}), **({"acc": args.acc} if acc else {})}
     try:
-        doc = params.params_document(cal, chain, motors, sources)
+        doc = params.params_document(cal, chain, motors, sources, acc=acc)
     except params.ParamsError as exc:
         raise UsageError(str(exc), PROG) from None
     text = json.dumps(doc, indent=1) + "\n"

@@ -16,7 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["ParamsError", "Chain", "default_chain", "chain_from_scenario_gyro", "gyro_in_readings",
+__all__ = ["ParamsError", "Chain", "default_chain", "default_acc_chain", "chain_from_scenario_gyro", "gyro_in_readings",
+           "acc_in_readings",
            "esc_from_motors", "params_document", "firmware_sections", "FORMAT_VERSION"]
 
 FORMAT_VERSION = 1
@@ -49,6 +50,15 @@ def default_chain() -> Chain:
     from quetzal.core import lib
 
     s = lib.qz_gyro_default_settings()
+    return Chain(_f32(s.adc_vref_v), int(s.adc_full_scale), tuple(_f32(v) for v in s.zero_rate_v),
+                 tuple(_f32(v) for v in s.sensitivity_v_per_unit), _f32(s.reading_unit_rad_s))
+
+
+def default_acc_chain() -> Chain:
+    """The C core's qz_acc_default_settings(): the same analog chain, readings in m/s^2."""
+    from quetzal.core import lib
+
+    s = lib.qz_acc_default_settings()
     return Chain(_f32(s.adc_vref_v), int(s.adc_full_scale), tuple(_f32(v) for v in s.zero_rate_v),
                  tuple(_f32(v) for v in s.sensitivity_v_per_unit), _f32(s.reading_unit_rad_s))
 
@@ -116,6 +126,32 @@ def gyro_in_readings(cal: dict, chain: Chain, what: str = "calibration") -> tupl
     return cal_matrix, cal_bias, notes
 
 
+def acc_in_readings(cal: dict, chain: Chain, what: str = "accelerometer") -> tuple[np.ndarray, np.ndarray]:
+    """An accelerometer calibration document -> (cal_matrix (3, 3) m/s^2 per reading unit, cal_bias (3,) readings).
+
+    The gyro's algebra: counts = (reading + z) / c, so cal_matrix = matrix / c and cal_bias = c bias - z.
+    """
+    if not isinstance(cal, dict) or cal.get("kind") != "acc_calibration":
+        raise ParamsError(f"{what}: not an accelerometer calibration (kind must be 'acc_calibration', "
+                          "from quetzal calibrate acc)")
+    if cal.get("format_version") != 1:
+        raise ParamsError(f"{what}: format_version must be 1, got {cal.get('format_version')!r}")
+    unit = cal.get("raw_unit")
+    if unit not in ("counts", "m/s^2"):
+        raise ParamsError(f"{what}: raw_unit must be 'counts' or 'm/s^2', got {unit!r}")
+    matrix = _array(cal, "matrix", (3, 3), what)
+    bias = _array(cal, "bias", (3,), what)
+    if not (np.all(np.isfinite(matrix)) and np.all(np.isfinite(bias))):
+        raise ParamsError(f"{what}: the matrix or bias is not finite")
+    if unit == "counts":
+        c, z = chain.counts_to_reading()
+        return matrix / c[None, :], c * bias - z
+    if not math.isclose(chain.reading_unit_rad_s, 1.0, rel_tol=1e-6):
+        raise ParamsError(f"{what}: readings in m/s^2 but the firmware's accelerometer reading unit is "
+                          f"{chain.reading_unit_rad_s:g} m/s^2")
+    return matrix.copy(), bias.copy()
+
+
 def esc_from_motors(doc: dict, what: str = "motors") -> tuple[list, list, list]:
     """A motor calibration document -> (min_duty_pct (4,), max_duty_pct (4,), notes).
 
@@ -142,7 +178,8 @@ def esc_from_motors(doc: dict, what: str = "motors") -> tuple[list, list, list]:
     return lows, highs, [f"esc: min/max duty from the start and usable-maximum duty of motors 1-{MOTORS}"]
 
 
-def params_document(cal: dict, chain: Chain, motors: dict | None = None, sources: dict | None = None) -> dict:
+def params_document(cal: dict, chain: Chain, motors: dict | None = None, sources: dict | None = None,
+                    acc: dict | None = None, acc_chain: Chain | None = None) -> dict:
     """The parameter file (format_version 1) as a JSON-ready dict."""
     cal_matrix, cal_bias, notes = gyro_in_readings(cal, chain, (sources or {}).get("gyro", "calibration"))
     gyro = {"cal_matrix": [[_g(v) for v in row] for row in cal_matrix], "cal_bias": [_g(v) for v in cal_bias]}
@@ -156,6 +193,14 @@ def params_document(cal: dict, chain: Chain, motors: dict | None = None, sources
         low, high, esc_notes = esc_from_motors(motors, (sources or {}).get("motors", "motors"))
         firmware["esc"] = {"min_duty_pct": low, "max_duty_pct": high}
         notes += esc_notes
+    if acc is not None:
+        ac = acc_chain or default_acc_chain()
+        a_matrix, a_bias = acc_in_readings(acc, ac, (sources or {}).get("acc", "accelerometer"))
+        firmware["acc"] = {"cal_matrix": [[_g(v) for v in row] for row in a_matrix], "cal_bias": [_g(v) for v in a_bias]}
+        if acc.get("raw_unit") == "counts":
+            firmware["acc"].update(adc_vref_v=ac.adc_vref_v, adc_full_scale=ac.adc_full_scale,
+                                   zero_rate_v=list(ac.zero_rate_v), sensitivity_v_per_unit=list(ac.sensitivity_v_per_unit))
+        notes.append(f"acc: the {acc.get('model', '?')} fit, cal_matrix in m/s^2 per reading unit")
     calibrated = "".join(a for i, a in enumerate(AXES) if not any(n.startswith(f"gyro {a}: not") for n in notes))
     return {"format_version": FORMAT_VERSION, "kind": "firmware_params", "firmware": firmware,
             "calibrated_axes": calibrated, "gyro_model": cal.get("model"), "gyro_raw_unit": cal.get("raw_unit"),
@@ -177,7 +222,7 @@ def firmware_sections(doc: dict, what: str = "params") -> dict:
     if doc.get("format_version") != FORMAT_VERSION:
         raise ParamsError(f"{what}: format_version must be {FORMAT_VERSION}, got {doc.get('format_version')!r}")
     fw = doc.get("firmware")
-    if not isinstance(fw, dict) or not fw or any(k not in ("gyro", "esc") or not isinstance(v, dict)
+    if not isinstance(fw, dict) or not fw or any(k not in ("gyro", "esc", "acc") or not isinstance(v, dict)
                                                  for k, v in fw.items()):
         raise ParamsError(f"{what}: 'firmware' must hold the tables 'gyro' and/or 'esc'")
     return fw

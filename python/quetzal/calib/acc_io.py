@@ -1,0 +1,171 @@
+"""Accelerometer calibration files: CSV and simulator logs in, the calibration JSON out.
+
+CSV (docs/calibration.md): a header naming the columns, one row per sample. Required: ``t`` (s),
+``acc_x, acc_y, acc_z`` (readings: whole numbers are ADC counts, others m/s^2, as the gyro's
+CSV). Optional: ``gyro_x, gyro_y, gyro_z`` (any unit; whole numbers are counts), which
+sharpen the stillness test. ``#`` lines are comments. A simulator ``log.npz`` is read as
+``acc_raw`` counts (and ``gyro_raw``); on a rate-table mount the table axis, held vertical,
+gives each window a reference specific force of g along it.
+"""
+
+from __future__ import annotations
+
+import datetime
+import json
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+from quetzal.calib.acc import AccCalibration
+from quetzal.calib.acc_windows import AccCalibrationError, AccRecord
+
+__all__ = ["read_log", "read_csv", "read_sim_log", "calibration_document", "write_json", "FORMAT_VERSION",
+           "REQUIRED_COLUMNS"]
+
+FORMAT_VERSION = 1
+REQUIRED_COLUMNS = ("t", "acc_x", "acc_y", "acc_z")
+GYRO_COLUMNS = ("gyro_x", "gyro_y", "gyro_z")
+STANDARD_GRAVITY = 9.80665
+
+
+def read_log(path, raw_unit: str = "auto") -> AccRecord:
+    """A CSV or a simulator .npz (by its zip signature); ``raw_unit`` "auto", "counts" or "m/s^2"."""
+    path = Path(path)
+    try:
+        with path.open("rb") as fh:
+            zipped = fh.read(4) == b"PK\x03\x04"
+    except OSError as exc:
+        raise AccCalibrationError(f"{path}: cannot read it: {exc.strerror or exc}") from None
+    if zipped:
+        if raw_unit not in ("auto", "counts"):
+            raise AccCalibrationError(f"mixed units: {path} is a simulator log, whose readings are ADC counts")
+        return read_sim_log(path)
+    return read_csv(path, raw_unit)
+
+
+def read_csv(path, raw_unit: str = "auto") -> AccRecord:
+    path = Path(path)
+    try:
+        lines = path.read_text(encoding="utf-8-sig").splitlines()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise AccCalibrationError(f"{path}: cannot read it: {getattr(exc, 'strerror', None) or exc}") from None
+    rows = [(i + 1, s) for i, s in enumerate(lines) if s.strip() and not s.lstrip().startswith("#")]
+    if not rows:
+        raise AccCalibrationError(f"{path}: empty (no header line)")
+    header = [h.strip() for h in rows[0][1].split(",")]
+    missing = [c for c in REQUIRED_COLUMNS if c not in header]
+    if missing:
+        raise AccCalibrationError(f"{path}: missing column(s) {', '.join(missing)} (the header needs "
+                                  f"{', '.join(REQUIRED_COLUMNS)}; see docs/calibration.md)")
+    if len(set(header)) != len(header):
+        raise AccCalibrationError(f"{path}: a column name appears more than once")
+    gyro = [c for c in GYRO_COLUMNS if c in header]
+    if gyro and len(gyro) < 3:
+        raise AccCalibrationError(f"{path}: has {', '.join(gyro)} but not all of {', '.join(GYRO_COLUMNS)}")
+    rows = rows[1:]
+    if len(rows) < 2:
+        raise AccCalibrationError(f"{path}: {len(rows)} data row(s); a log needs at least 2")
+    wanted = [*REQUIRED_COLUMNS, *gyro]
+    idx = [header.index(c) for c in wanted]
+    data = np.empty((len(rows), len(wanted)))
+    for r, (line, text) in enumerate(rows):
+        cells = text.split(",")
+        if len(cells) != len(header):
+            raise AccCalibrationError(f"{path}: line {line} has {len(cells)} fields, the header {len(header)}")
+        for k, (name, i) in enumerate(zip(wanted, idx)):
+            try:
+                data[r, k] = float(cells[i])
+            except ValueError:
+                what = "empty" if not cells[i].strip() else f"{cells[i].strip()!r} is not a number"
+                raise AccCalibrationError(f"{path}: line {line}, column {name}: {what}") from None
+            if not np.isfinite(data[r, k]):
+                raise AccCalibrationError(f"{path}: line {line}, column {name}: {cells[i].strip()} "
+                                          "(not a finite number)")
+    t, acc = data[:, 0], data[:, 1:4]
+    back = np.flatnonzero(np.diff(t) <= 0)
+    if len(back):
+        k = int(back[0]) + 1
+        raise AccCalibrationError(f"{path}: time is not increasing at line {rows[k][0]}")
+    unit = _raw_unit(path, acc, raw_unit)
+    g = data[:, 4:7] if gyro else None
+    g_unit = "counts" if g is not None and np.all(g == np.round(g)) else "deg/s"
+    return AccRecord(t=t, acc=acc, raw_unit=unit, gyro=g, gyro_unit=g_unit, source=str(path))
+
+
+def _raw_unit(path, raw, asked: str) -> str:
+    if asked in ("counts", "m/s^2"):
+        return asked
+    if asked != "auto":
+        raise AccCalibrationError(f"raw unit must be auto, counts or m/s^2, got {asked!r}")
+    whole = [bool(np.all(raw[:, i] == np.round(raw[:, i]))) for i in range(3)]
+    if all(whole):
+        return "counts"
+    if any(whole):
+        w, f = "xyz"[whole.index(True)], "xyz"[whole.index(False)]
+        raise AccCalibrationError(f"{path}: mixed units: acc_{w} holds whole numbers (ADC counts?) but acc_{f} "
+                                  "has fractions (m/s^2?); give all three in one unit, or name it with --raw-unit")
+    return "m/s^2"
+
+
+def read_sim_log(path) -> AccRecord:
+    """A simulator log.npz: acc_raw and gyro_raw counts; a rate table's axis gives the reference."""
+    from quetzal import sim
+    from quetzal.sim.log import Log
+
+    try:
+        log = Log.load(path)
+    except ValueError as exc:
+        raise AccCalibrationError(str(exc)) from None
+    try:
+        try:
+            data = tomllib.loads(log.scenario_text)
+        except tomllib.TOMLDecodeError:
+            data = json.loads(log.scenario_text)
+        sc = sim.parse_scenario(data, str(path))
+    except (ValueError, TypeError) as exc:
+        raise AccCalibrationError(f"{path}: its stored scenario does not parse: {exc}") from None
+    return record_from_sim(log, sc, str(path))
+
+
+def record_from_sim(log, sc, source: str) -> AccRecord:
+    """The :class:`AccRecord` of a simulator log and its parsed scenario (no npz round trip)."""
+    gravity = float(sc.airframe.get("gravity_mps2", STANDARD_GRAVITY))
+    ref = None
+    if log.mount == "rate_table":
+        axis = np.asarray(sc.mount.params.get("table_axis_body", (1.0, 0.0, 0.0)), float)
+        ref = np.broadcast_to(gravity * axis / np.linalg.norm(axis), (len(log.t), 3))
+    return AccRecord(t=log.t, acc=log.acc_raw.astype(float), raw_unit="counts", gyro=log.gyro_raw.astype(float),
+                     gyro_unit="counts", ref_mps2=ref, gravity_mps2=gravity, source=source)
+
+
+def calibration_document(cal: AccCalibration, records, *, sensor_id: str = "", settings: dict | None = None,
+                         date: str | None = None) -> dict:
+    """The calibration as the JSON document of docs/calibration.md (NaN as null)."""
+    from quetzal.cli import jsonable
+
+    windows = [{"source": w.source, "t_start_s": w.t_start_s, "t_end_s": w.t_end_s, "samples": w.samples,
+                "raw_mean": w.raw_mean, "raw_std": w.raw_std, "raw_sem": w.raw_sem, "ref_mps2": w.ref_mps2,
+                "residual_mps2": r} for w, r in zip(cal.windows, cal.residuals_mps2)]
+    doc = {
+        "format_version": FORMAT_VERSION, "kind": "acc_calibration", "sensor": "accelerometer", "model": cal.model,
+        "parameters": cal.parameters, "referenced": cal.referenced, "raw_unit": cal.raw_unit,
+        "bias": cal.bias, "bias_se": cal.bias_se, "matrix": cal.matrix, "matrix_se": cal.matrix_se,
+        "sensitivity": np.linalg.inv(cal.matrix), "gravity_mps2": cal.gravity_mps2,
+        "orientations": cal.orientations, "residual_rms_mps2": cal.residual_rms_mps2,
+        "residual_max_mps2": cal.residual_max_mps2, "sensor_id": sensor_id,
+        "date": date or datetime.date.today().isoformat(),
+        "sources": [{"path": r.source, "samples": len(r.t), "duration_s": float(r.t[-1] - r.t[0]),
+                     "sample_rate_hz": r.sample_rate_hz} for r in records],
+        "settings": settings or {}, "windows": windows, "notes": list(cal.notes),
+        "units": {"bias": cal.raw_unit, "matrix": f"m/s^2 per {cal.raw_unit}",
+                  "sensitivity": f"{cal.raw_unit} per m/s^2", "f": "m/s^2 = matrix @ (raw - bias)"},
+    }
+    return jsonable(doc, digits=10)
+
+
+def write_json(path, doc: dict) -> None:
+    try:
+        Path(path).write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
+    except OSError as exc:
+        raise AccCalibrationError(f"cannot write {str(path)!r}: {exc.strerror or exc}") from None
