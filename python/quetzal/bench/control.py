@@ -10,7 +10,8 @@ Every case is one ``qs_run`` of the real vehicle tick at 1 kHz with the paper's 
 * impulse: a 0.05 N*m roll torque for 0.1 s while holding level; the time until the attitude is back
   within 2 deg of the trim and stays there;
 * hover: free flight on a 1 m tether (slack in hover), STABILIZED at hover throttle; tilt RMS over
-  the last 10 s.
+  the last 10 s, with the accelerometer as the firmware assumes it (uncalibrated) and after
+  ``quetzal calibrate acc`` on six simulated rest positions (the same simulated sensor).
 Each is run per ESC output (the paper's 50 Hz PWM, 400 Hz PWM, OneShot125 once per tick); figures
 for reading, never asserted. One seeded run per case: the sensor noise alone moves a single run by
 0.1-0.17 deg (docs/control.md), about the 2 % band of a 10 deg step.
@@ -68,7 +69,7 @@ class ControlBench:
     targets: dict
 
 
-def _scenario(esc: dict, script: list, mount: dict, duration_s: float, throttle: float = 0.35):
+def _scenario(esc: dict, script: list, mount: dict, duration_s: float, throttle: float = 0.35, acc: dict | None = None):
     from quetzal.sim.scenario import parse_scenario
 
     base = [{"t_s": 0.5, "cmd": "mode", "mode": "stabilized"}, {"t_s": T_ARM, "cmd": "arm"},
@@ -78,7 +79,7 @@ def _scenario(esc: dict, script: list, mount: dict, duration_s: float, throttle:
         "airframe": {"esc_start_duty_pct": 5.2, "esc_full_duty_pct": 7.6},
         "mount": mount,
         "firmware": {"rate_hz": 1000.0, "esc": {**esc, "min_duty_pct": [5.4] * 4, "max_duty_pct": [7.6] * 4},
-                     "gyro": PAPER_GYRO},
+                     "gyro": PAPER_GYRO, **({"acc": acc} if acc else {})},
         "script": base + script})
 
 
@@ -129,10 +130,30 @@ def impulse(esc_name: str, esc: dict) -> Impulse:
     return Impulse(esc_name, float(err[after].max()), recover)
 
 
-def hover(esc_name: str, esc: dict) -> Hover:
+def acc_calibration() -> dict:
+    """[firmware.acc] from `quetzal calibrate acc`'s fit of six 10 s rest positions on the simulated rate
+    table (axes x, -x, y, -y, z, -z: the accelerometer six-position calibration of docs/calibration.md),
+    the same simulated sensor as the hover's (its errors are parameters, not drawn per seed)."""
+    from quetzal import sim
+    from quetzal.calib import acc, acc_io, params
+    from quetzal.sim.scenario import parse_scenario
+
+    records = []
+    for axis in ("x", "-x", "y", "-y", "z", "-z"):
+        sc = parse_scenario({"scenario": {"name": f"acc-{axis}", "duration_s": 10.0, "seed": 11},
+                             "mount": {"kind": "rate_table", "table_axis_body": axis,
+                                       "profile": [{"t_s": 0.0, "rate_dps": 0.0}]},
+                             "firmware": {"rate_hz": 400.0}})
+        records.append(acc_io.record_from_sim(sim.run(sc), sc, axis))
+    cal = acc.calibrate(records, "full")
+    matrix, bias = params.acc_in_readings(acc_io.calibration_document(cal, records), params.default_acc_chain())
+    return {"cal_matrix": [list(map(float, row)) for row in matrix], "cal_bias": [float(b) for b in bias]}
+
+
+def hover(esc_name: str, esc: dict, acc: dict | None = None) -> Hover:
     from quetzal import sim
 
-    log = sim.run(_scenario(esc, [], {"kind": "tether", "tether_length_m": 1.0}, 30.0, throttle=0.30))
+    log = sim.run(_scenario(esc, [], {"kind": "tether", "tether_length_m": 1.0}, 30.0, throttle=0.30, acc=acc))
     t, q = np.asarray(log.t), np.asarray(log.q)
     last = t >= t[-1] - 10.0
     def tilt(qq):
@@ -152,6 +173,9 @@ def run() -> ControlBench:
         st += steps(name, esc)
         im.append(impulse(name, esc))
         ho.append(hover(name, esc))
+    acc = acc_calibration()
+    for name, esc in ESC_CASES.items():
+        ho.append(hover(f"{name}, acc calibrated", esc, acc))
     return ControlBench(tuple(st), tuple(im), tuple(ho), TARGETS)
 
 
