@@ -11,14 +11,14 @@ gives each window a reference specific force of g along it.
 from __future__ import annotations
 
 import datetime
-import json
-import tomllib
 from pathlib import Path
 
 import numpy as np
 
 from quetzal.calib.acc import AccCalibration
 from quetzal.calib.acc_windows import AccCalibrationError, AccRecord
+from quetzal.calib.log_files import load_sim_log, raw_unit, read_table
+from quetzal.calib.log_files import write_json as _write_json
 
 __all__ = ["read_log", "read_csv", "read_sim_log", "calibration_document", "write_json", "FORMAT_VERSION",
            "REQUIRED_COLUMNS"]
@@ -45,86 +45,21 @@ def read_log(path, raw_unit: str = "auto") -> AccRecord:
 
 
 def read_csv(path, raw_unit: str = "auto") -> AccRecord:
-    path = Path(path)
-    try:
-        lines = path.read_text(encoding="utf-8-sig").splitlines()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise AccCalibrationError(f"{path}: cannot read it: {getattr(exc, 'strerror', None) or exc}") from None
-    rows = [(i + 1, s) for i, s in enumerate(lines) if s.strip() and not s.lstrip().startswith("#")]
-    if not rows:
-        raise AccCalibrationError(f"{path}: empty (no header line)")
-    header = [h.strip() for h in rows[0][1].split(",")]
-    missing = [c for c in REQUIRED_COLUMNS if c not in header]
-    if missing:
-        raise AccCalibrationError(f"{path}: missing column(s) {', '.join(missing)} (the header needs "
-                                  f"{', '.join(REQUIRED_COLUMNS)}; see docs/calibration.md)")
-    if len(set(header)) != len(header):
-        raise AccCalibrationError(f"{path}: a column name appears more than once")
-    gyro = [c for c in GYRO_COLUMNS if c in header]
-    if gyro and len(gyro) < 3:
-        raise AccCalibrationError(f"{path}: has {', '.join(gyro)} but not all of {', '.join(GYRO_COLUMNS)}")
-    rows = rows[1:]
-    if len(rows) < 2:
-        raise AccCalibrationError(f"{path}: {len(rows)} data row(s); a log needs at least 2")
-    wanted = [*REQUIRED_COLUMNS, *gyro]
-    idx = [header.index(c) for c in wanted]
-    data = np.empty((len(rows), len(wanted)))
-    for r, (line, text) in enumerate(rows):
-        cells = text.split(",")
-        if len(cells) != len(header):
-            raise AccCalibrationError(f"{path}: line {line} has {len(cells)} fields, the header {len(header)}")
-        for k, (name, i) in enumerate(zip(wanted, idx)):
-            try:
-                data[r, k] = float(cells[i])
-            except ValueError:
-                what = "empty" if not cells[i].strip() else f"{cells[i].strip()!r} is not a number"
-                raise AccCalibrationError(f"{path}: line {line}, column {name}: {what}") from None
-            if not np.isfinite(data[r, k]):
-                raise AccCalibrationError(f"{path}: line {line}, column {name}: {cells[i].strip()} "
-                                          "(not a finite number)")
-    t, acc = data[:, 0], data[:, 1:4]
-    back = np.flatnonzero(np.diff(t) <= 0)
-    if len(back):
-        k = int(back[0]) + 1
-        raise AccCalibrationError(f"{path}: time is not increasing at line {rows[k][0]}")
+    col, _rows = read_table(path, REQUIRED_COLUMNS, groups=(GYRO_COLUMNS,), error=AccCalibrationError)
+    acc = np.stack([col[c] for c in REQUIRED_COLUMNS[1:]], axis=1)
     unit = _raw_unit(path, acc, raw_unit)
-    g = data[:, 4:7] if gyro else None
+    g = np.stack([col[c] for c in GYRO_COLUMNS], axis=1) if GYRO_COLUMNS[0] in col else None
     g_unit = "counts" if g is not None and np.all(g == np.round(g)) else "deg/s"
-    return AccRecord(t=t, acc=acc, raw_unit=unit, gyro=g, gyro_unit=g_unit, source=str(path))
+    return AccRecord(t=col["t"], acc=acc, raw_unit=unit, gyro=g, gyro_unit=g_unit, source=str(path))
 
 
 def _raw_unit(path, raw, asked: str) -> str:
-    if asked in ("counts", "m/s^2"):
-        return asked
-    if asked != "auto":
-        raise AccCalibrationError(f"raw unit must be auto, counts or m/s^2, got {asked!r}")
-    whole = [bool(np.all(raw[:, i] == np.round(raw[:, i]))) for i in range(3)]
-    if all(whole):
-        return "counts"
-    if any(whole):
-        w, f = "xyz"[whole.index(True)], "xyz"[whole.index(False)]
-        raise AccCalibrationError(f"{path}: mixed units: acc_{w} holds whole numbers (ADC counts?) but acc_{f} "
-                                  "has fractions (m/s^2?); give all three in one unit, or name it with --raw-unit")
-    return "m/s^2"
+    return raw_unit(path, raw, asked, "m/s^2", "acc", error=AccCalibrationError)
 
 
 def read_sim_log(path) -> AccRecord:
     """A simulator log.npz: acc_raw and gyro_raw counts; a rate table's axis gives the reference."""
-    from quetzal import sim
-    from quetzal.sim.log import Log
-
-    try:
-        log = Log.load(path)
-    except ValueError as exc:
-        raise AccCalibrationError(str(exc)) from None
-    try:
-        try:
-            data = tomllib.loads(log.scenario_text)
-        except tomllib.TOMLDecodeError:
-            data = json.loads(log.scenario_text)
-        sc = sim.parse_scenario(data, str(path))
-    except (ValueError, TypeError) as exc:
-        raise AccCalibrationError(f"{path}: its stored scenario does not parse: {exc}") from None
+    log, sc = load_sim_log(path, error=AccCalibrationError)
     return record_from_sim(log, sc, str(path))
 
 
@@ -165,7 +100,5 @@ def calibration_document(cal: AccCalibration, records, *, sensor_id: str = "", s
 
 
 def write_json(path, doc: dict) -> None:
-    try:
-        Path(path).write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
-    except OSError as exc:
-        raise AccCalibrationError(f"cannot write {str(path)!r}: {exc.strerror or exc}") from None
+    """Writes ``doc`` to ``path``; AccCalibrationError (one line) if it cannot."""
+    _write_json(path, doc, error=AccCalibrationError)

@@ -12,14 +12,14 @@ run is read too (the reference is the table rate on the table axis).
 from __future__ import annotations
 
 import datetime
-import json
-import tomllib
 from pathlib import Path
 
 import numpy as np
 
 from quetzal.calib.gyro import GyroCalibration
 from quetzal.calib.gyro_plateaus import GyroCalibrationError, GyroRecord
+from quetzal.calib.log_files import load_sim_log, raw_unit, read_table
+from quetzal.calib.log_files import write_json as _write_json
 
 __all__ = ["read_log", "read_csv", "read_sim_log", "calibration_document", "write_json", "FORMAT_VERSION",
            "REQUIRED_COLUMNS"]
@@ -52,80 +52,18 @@ def read_log(path, raw_unit: str = "auto") -> GyroRecord:
 
 def read_csv(path, raw_unit: str = "auto") -> GyroRecord:
     """Reads the CSV format of the module docstring; GyroCalibrationError (one line) on any problem."""
-    path = Path(path)
-    try:
-        lines = path.read_text(encoding="utf-8-sig").splitlines()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise GyroCalibrationError(f"{path}: cannot read it: {getattr(exc, 'strerror', None) or exc}") from None
-    numbered = [(i + 1, s) for i, s in enumerate(lines) if s.strip() and not s.lstrip().startswith("#")]
-    if not numbered:
-        raise GyroCalibrationError(f"{path}: empty (no header line)")
-    header = [h.strip() for h in numbered[0][1].split(",")]
-    missing = [c for c in REQUIRED_COLUMNS if c not in header]
-    if missing:
-        raise GyroCalibrationError(f"{path}: missing column(s) {', '.join(missing)} (the header needs "
-                                   f"{', '.join(REQUIRED_COLUMNS)}; see docs/calibration.md)")
-    dup = sorted({h for h in header if header.count(h) > 1})
-    if dup:
-        raise GyroCalibrationError(f"{path}: column {dup[0]} appears more than once")
-    acc = [c for c in ACC_COLUMNS if c in header]
-    if acc and len(acc) < 3:
-        raise GyroCalibrationError(f"{path}: has {', '.join(acc)} but not all of {', '.join(ACC_COLUMNS)}")
-    rows = numbered[1:]
-    if len(rows) < 2:
-        raise GyroCalibrationError(f"{path}: {len(rows)} data row(s); a log needs at least 2")
-    data = _numbers(path, header, rows)
-    col = {h: data[:, i] for i, h in enumerate(header)}
-    wanted = [*REQUIRED_COLUMNS, *(["temp_c"] if "temp_c" in header else []), *acc]
-    for name in wanted:
-        bad = np.flatnonzero(~np.isfinite(col[name]))
-        if len(bad):
-            raise GyroCalibrationError(f"{path}: line {rows[bad[0]][0]}, column {name}: {col[name][bad[0]]} "
-                                       "(not a finite number)")
-    back = np.flatnonzero(np.diff(col["t"]) <= 0)
-    if len(back):
-        k = int(back[0]) + 1
-        raise GyroCalibrationError(f"{path}: time is not increasing at line {rows[k][0]} "
-                                   f"(t = {col['t'][k]:g} s after {col['t'][k - 1]:g} s)")
+    col, _rows = read_table(path, REQUIRED_COLUMNS, groups=(ACC_COLUMNS,), optional=("temp_c",),
+                            error=GyroCalibrationError)
     raw = np.stack([col[f"raw_{a}"] for a in "xyz"], axis=1)
     return GyroRecord(
         t=col["t"], ref_dps=np.stack([col[f"ref_{a}"] for a in "xyz"], axis=1), raw=raw,
         raw_unit=_raw_unit(path, raw, raw_unit), temp_c=col.get("temp_c"),
-        force_mps2=np.stack([col[c] for c in ACC_COLUMNS], axis=1) if acc else None, source=str(path))
-
-
-def _numbers(path, header, rows) -> np.ndarray:
-    width = len(header)
-    for line, text in rows:
-        if text.count(",") != width - 1:
-            raise GyroCalibrationError(f"{path}: line {line} has {text.count(',') + 1} fields, the header {width}")
-    try:
-        return np.loadtxt([text for _, text in rows], delimiter=",", ndmin=2, dtype=float)
-    except ValueError:
-        pass
-    for line, text in rows:  # loadtxt says what failed but not where: find it
-        for name, cell in zip(header, text.split(",")):
-            try:
-                float(cell)
-            except ValueError:
-                what = "empty" if not cell.strip() else f"{cell.strip()!r} is not a number"
-                raise GyroCalibrationError(f"{path}: line {line}, column {name}: {what}") from None
-    raise GyroCalibrationError(f"{path}: cannot read the numbers")
+        force_mps2=np.stack([col[c] for c in ACC_COLUMNS], axis=1) if ACC_COLUMNS[0] in col else None,
+        source=str(path))
 
 
 def _raw_unit(path, raw: np.ndarray, asked: str) -> str:
-    if asked in ("counts", "deg/s"):
-        return asked
-    if asked != "auto":
-        raise GyroCalibrationError(f"raw unit must be auto, counts or deg/s, got {asked!r}")
-    whole = [bool(np.all(raw[:, i] == np.round(raw[:, i]))) for i in range(3)]
-    if all(whole):
-        return "counts"
-    if any(whole):
-        w, f = "xyz"[whole.index(True)], "xyz"[whole.index(False)]
-        raise GyroCalibrationError(f"{path}: mixed units: raw_{w} holds whole numbers (ADC counts?) but raw_{f} "
-                                   "has fractions (deg/s?); give all three in one unit, or name it with --raw-unit")
-    return "deg/s"
+    return raw_unit(path, raw, asked, "deg/s", "raw", error=GyroCalibrationError)
 
 
 def read_sim_log(path) -> GyroRecord:
@@ -135,24 +73,10 @@ def read_sim_log(path) -> GyroRecord:
     up), and the temperature follows the scenario's ``temperature_c`` and its
     ``temperature`` commands; the rails are 0 and the ADC's full scale.
     """
-    from quetzal import sim
-    from quetzal.sim.log import Log
-
-    try:
-        log = Log.load(path)
-    except ValueError as exc:
-        raise GyroCalibrationError(str(exc)) from None
+    log, sc = load_sim_log(path, error=GyroCalibrationError)
     if log.mount != "rate_table":
         raise GyroCalibrationError(f"{path}: a simulator log of the {log.mount!r} mount has no reference rate "
                                    "(calibration needs mount kind = 'rate_table')")
-    try:
-        try:
-            data = tomllib.loads(log.scenario_text)
-        except tomllib.TOMLDecodeError:
-            data = json.loads(log.scenario_text)  # scenarios built from a dict are stored as JSON
-        sc = sim.parse_scenario(data, str(path))
-    except (ValueError, TypeError) as exc:
-        raise GyroCalibrationError(f"{path}: its stored scenario does not parse: {exc}") from None
     axis = np.asarray(sc.mount.params.get("table_axis_body", (1.0, 0.0, 0.0)), float)
     axis = axis / np.linalg.norm(axis)
     temp = np.full(len(log.t), float(sc.sensors.imu.get("temperature_c", 25.0)))
@@ -204,7 +128,4 @@ def calibration_document(cal: GyroCalibration, records, *, sensor_id: str = "", 
 
 def write_json(path, doc: dict) -> None:
     """Writes ``doc`` to ``path``; GyroCalibrationError (one line) if it cannot."""
-    try:
-        Path(path).write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
-    except OSError as exc:
-        raise GyroCalibrationError(f"cannot write {str(path)!r}: {exc.strerror or exc}") from None
+    _write_json(path, doc, error=GyroCalibrationError)

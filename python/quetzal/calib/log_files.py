@@ -1,0 +1,119 @@
+"""What the gyro and accelerometer calibration files share: the numeric CSV table, the raw-unit
+guess, a simulator log with its stored scenario, and writing the JSON. Each takes the topic's
+error class, so its messages stay one line of that topic's error."""
+
+from __future__ import annotations
+
+import json
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["read_table", "raw_unit", "load_sim_log", "write_json"]
+
+
+def read_table(path, required: tuple, groups: tuple = (), optional: tuple = (), *, error) -> tuple[dict, list]:
+    """A CSV log as {column: (N,) floats} for the required columns, the optional single columns
+    present and each group of columns present in full (a partial group is an error), with the
+    numbered data rows. Other columns are ignored. Time ``t`` must increase."""
+    path = Path(path)
+    try:
+        lines = path.read_text(encoding="utf-8-sig").splitlines()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise error(f"{path}: cannot read it: {getattr(exc, 'strerror', None) or exc}") from None
+    numbered = [(i + 1, s) for i, s in enumerate(lines) if s.strip() and not s.lstrip().startswith("#")]
+    if not numbered:
+        raise error(f"{path}: empty (no header line)")
+    header = [h.strip() for h in numbered[0][1].split(",")]
+    missing = [c for c in required if c not in header]
+    if missing:
+        raise error(f"{path}: missing column(s) {', '.join(missing)} (the header needs "
+                    f"{', '.join(required)}; see docs/calibration.md)")
+    dup = sorted({h for h in header if header.count(h) > 1})
+    if dup:
+        raise error(f"{path}: column {dup[0]} appears more than once")
+    wanted = [*required, *(c for c in optional if c in header)]
+    for group in groups:
+        present = [c for c in group if c in header]
+        if present and len(present) < len(group):
+            raise error(f"{path}: has {', '.join(present)} but not all of {', '.join(group)}")
+        wanted += present
+    rows = numbered[1:]
+    if len(rows) < 2:
+        raise error(f"{path}: {len(rows)} data row(s); a log needs at least 2")
+    data = _numbers(path, header, rows, [header.index(c) for c in wanted], error)
+    col = {name: data[:, k] for k, name in enumerate(wanted)}
+    for name in wanted:
+        bad = np.flatnonzero(~np.isfinite(col[name]))
+        if len(bad):
+            raise error(f"{path}: line {rows[bad[0]][0]}, column {name}: {col[name][bad[0]]} (not a finite number)")
+    back = np.flatnonzero(np.diff(col["t"]) <= 0)
+    if len(back):
+        k = int(back[0]) + 1
+        raise error(f"{path}: time is not increasing at line {rows[k][0]} "
+                    f"(t = {col['t'][k]:g} s after {col['t'][k - 1]:g} s)")
+    return col, rows
+
+
+def _numbers(path, header, rows, use, error) -> np.ndarray:
+    width = len(header)
+    for line, text in rows:
+        if text.count(",") != width - 1:
+            raise error(f"{path}: line {line} has {text.count(',') + 1} fields, the header {width}")
+    try:
+        return np.loadtxt([text for _, text in rows], delimiter=",", ndmin=2, dtype=float, usecols=use)
+    except ValueError:
+        pass
+    for line, text in rows:  # loadtxt says what failed but not where: find it
+        cells = text.split(",")
+        for i in use:
+            try:
+                float(cells[i])
+            except ValueError:
+                what = "empty" if not cells[i].strip() else f"{cells[i].strip()!r} is not a number"
+                raise error(f"{path}: line {line}, column {header[i]}: {what}") from None
+    raise error(f"{path}: cannot read the numbers")
+
+
+def raw_unit(path, raw: np.ndarray, asked: str, unit: str, prefix: str, *, error) -> str:
+    """``asked`` ("counts", ``unit`` or "auto": whole numbers on every axis are counts)."""
+    if asked in ("counts", unit):
+        return asked
+    if asked != "auto":
+        raise error(f"raw unit must be auto, counts or {unit}, got {asked!r}")
+    whole = [bool(np.all(raw[:, i] == np.round(raw[:, i]))) for i in range(3)]
+    if all(whole):
+        return "counts"
+    if any(whole):
+        w, f = "xyz"[whole.index(True)], "xyz"[whole.index(False)]
+        raise error(f"{path}: mixed units: {prefix}_{w} holds whole numbers (ADC counts?) but {prefix}_{f} "
+                    f"has fractions ({unit}?); give all three in one unit, or name it with --raw-unit")
+    return unit
+
+
+def load_sim_log(path, *, error):
+    """A simulator log.npz and its stored scenario, parsed: (Log, Scenario)."""
+    from quetzal import sim
+    from quetzal.sim.log import Log
+
+    try:
+        log = Log.load(path)
+    except ValueError as exc:
+        raise error(str(exc)) from None
+    try:
+        try:
+            data = tomllib.loads(log.scenario_text)
+        except tomllib.TOMLDecodeError:
+            data = json.loads(log.scenario_text)  # scenarios built from a dict are stored as JSON
+        sc = sim.parse_scenario(data, str(path))
+    except (ValueError, TypeError) as exc:
+        raise error(f"{path}: its stored scenario does not parse: {exc}") from None
+    return log, sc
+
+
+def write_json(path, doc: dict, *, error) -> None:
+    try:
+        Path(path).write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
+    except OSError as exc:
+        raise error(f"cannot write {str(path)!r}: {exc.strerror or exc}") from None
