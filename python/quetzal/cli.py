@@ -90,6 +90,19 @@ def _output_dir(text: str) -> Path:
     return path
 
 
+def check_outputs(*targets, force: bool, prog: str = "quetzal") -> None:
+    """Output files a command will write: each (None: not asked for) must be new, or --force given,
+    and its folder must exist; UsageError (one line) otherwise, before any work is done."""
+    for target in targets:
+        if not target:
+            continue
+        path = Path(target)
+        if path.exists() and not force:
+            raise UsageError(f"{target} exists (use --force to overwrite it)", prog)
+        if not path.resolve().parent.is_dir():
+            raise UsageError(f"cannot write {str(target)!r}: its folder does not exist", prog)
+
+
 def _finite(kind: str, low: float, high: float):
     """An argparse type: a float in [low, high]."""
 

@@ -47,13 +47,9 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     from quetzal.calib import acc, acc_io
-    from quetzal.cli import UsageError
+    from quetzal.cli import UsageError, check_outputs
 
-    for target in (args.out, args.plot):
-        if target and Path(target).exists() and not args.force:
-            raise UsageError(f"{target} exists (use --force to overwrite it)", PROG)
-        if target and not Path(target).resolve().parent.is_dir():
-            raise UsageError(f"cannot write {target!r}: its folder does not exist", PROG)
+    check_outputs(args.out, args.plot, force=args.force, prog=PROG)
     settings = {"min_still_s": args.min_still, "acc_tol": args.acc_tol, "gravity_mps2": args.gravity}
     try:
         records = [acc_io.read_log(path, args.raw_unit) for path in args.logs]

@@ -58,13 +58,9 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     from quetzal.calib import gyro, gyro_io
-    from quetzal.cli import UsageError
+    from quetzal.cli import UsageError, check_outputs
 
-    for target in (args.out, args.plot):
-        if target and Path(target).exists() and not args.force:
-            raise UsageError(f"{target} exists (use --force to overwrite it)", PROG)
-        if target and not Path(target).resolve().parent.is_dir():
-            raise UsageError(f"cannot write {target!r}: its folder does not exist", PROG)
+    check_outputs(args.out, args.plot, force=args.force, prog=PROG)
     settings = {"tolerance_dps": args.tolerance, "min_duration_s": args.min_plateau, "settle_s": args.settle,
                 "temp_degree": args.temp_degree, "g_sensitivity": args.g_sensitivity, "drift": args.drift}
     try:

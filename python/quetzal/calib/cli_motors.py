@@ -60,16 +60,6 @@ class _Bad(Exception):
     pass
 
 
-def _check_output(text: str | None, force: bool) -> None:
-    if not text:
-        return
-    path = Path(text)
-    if path.exists() and not force:
-        raise _Bad(f"{text!r} exists: use --force to overwrite it")
-    if not path.resolve().parent.is_dir():
-        raise _Bad(f"cannot write {text!r}: its folder does not exist")
-
-
 def run(args) -> int:
     """Runs the command for parsed ``args``; returns the exit code."""
     try:
@@ -81,10 +71,9 @@ def run(args) -> int:
 
 def _run(args) -> int:
     from quetzal.calib import motors, motors_io
-    from quetzal.cli import jsonable
+    from quetzal.cli import check_outputs, jsonable
 
-    _check_output(args.out, args.force)
-    _check_output(args.plot, args.force)
+    check_outputs(args.out, args.plot, force=args.force, prog=PROG)
     if args.esc_min_duty >= args.esc_max_duty:
         raise _Bad(f"--esc-min-duty {args.esc_min_duty:g} must be below --esc-max-duty {args.esc_max_duty:g}")
     settings = motors.Settings(mass_kg=args.mass_kg, esc_min_duty_pct=args.esc_min_duty,

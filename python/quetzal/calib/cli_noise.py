@@ -231,26 +231,13 @@ def register(subparsers) -> None:
     p.set_defaults(run=run, func=run)
 
 
-def _check_output(text: str | None, force: bool) -> None:
-    from quetzal.cli import UsageError
-
-    if not text:
-        return
-    path = Path(text)
-    if path.exists() and not force:
-        raise UsageError(f"{text} exists: give --force to overwrite it")
-    if not path.resolve().parent.is_dir():
-        raise UsageError(f"cannot write {text!r}: its folder does not exist")
-
-
 def run(args) -> int:
     import numpy as np
 
     from quetzal.calib import noise
-    from quetzal.cli import UsageError, jsonable
+    from quetzal.cli import UsageError, check_outputs, jsonable
 
-    _check_output(args.yaml, args.force)
-    _check_output(args.plot, args.force)
+    check_outputs(args.yaml, args.plot, force=args.force, prog="quetzal noise")
     if args.plot and Path(args.plot).suffix:
         from matplotlib.figure import Figure
 

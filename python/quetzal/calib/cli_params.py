@@ -69,13 +69,10 @@ def _chain(scenario: str | None):
 
 def run(args) -> int:
     from quetzal.calib import params
-    from quetzal.cli import UsageError
+    from quetzal.cli import UsageError, check_outputs
 
+    check_outputs(args.out, force=args.force, prog=PROG)
     out = Path(args.out)
-    if out.exists() and not args.force:
-        raise UsageError(f"{args.out} exists (use --force to overwrite it)", PROG)
-    if not out.resolve().parent.is_dir():
-        raise UsageError(f"cannot write {args.out!r}: its folder does not exist", PROG)
     cal = _read_json(args.calibration)
     motors = _read_json(args.motors) if args.motors else None
     acc = _read_json(args.acc) if getattr(args, "acc", None) else None
