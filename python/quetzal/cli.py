@@ -2,8 +2,9 @@
 
 Each subcommand is one ``_add_<name>(subparsers)`` function that registers
 its parser and sets ``run`` to a function taking the parsed arguments and
-returning an exit code; adding a subcommand means writing one such function
-and listing it in ``_COMMANDS``. Heavy modules (numpy, matplotlib, the
+returning an exit code, or a module with a ``register(subparsers)`` of its own
+(``_registered``); adding a subcommand means listing one of them in
+``_COMMANDS``. Heavy modules (numpy, matplotlib, the
 compiled core) are imported inside the ``run`` functions so ``--help`` is
 instant and works before the core is built.
 
@@ -553,7 +554,8 @@ def _add_bench_control(sub) -> None:
 def _add_calibrate(sub) -> None:
     from quetzal.calib import cli_acc, cli_gyro, cli_motors
 
-    p = sub.add_parser("calibrate", help="calibrate rate gyros (rate table) or motors and ESCs (thrust stand)",
+    p = sub.add_parser("calibrate", help="calibrate rate gyros (rate table), accelerometers (still positions) "
+                                         "or motors and ESCs (thrust stand)",
                        description="The calibration lab: each subcommand fits a model to a log and writes JSON "
                                    "for the firmware (docs/calibration.md).")
     group = p.add_subparsers(dest="calibrate", metavar="WHAT", required=True, parser_class=_Parser)
@@ -562,44 +564,22 @@ def _add_calibrate(sub) -> None:
     cli_motors.register(group)
 
 
-def _add_noise(sub) -> None:
-    from quetzal.calib import cli_noise
+def _registered(module: str):
+    """The adder of a command whose module registers itself (``register(subparsers)``), imported
+    only when the parser is built."""
 
-    cli_noise.register(sub)
+    def add(sub) -> None:
+        import importlib
 
+        importlib.import_module(module).register(sub)
 
-def _add_params(sub) -> None:
-    from quetzal.calib import cli_params
-
-    cli_params.register(sub)
-
-
-def _add_sitl(sub) -> None:
-    from quetzal.sitl import cli_sitl
-
-    cli_sitl.register(sub)
+    return add
 
 
-def _add_gcs(sub) -> None:
-    from quetzal.gcs import cli_gcs
-
-    cli_gcs.register(sub)
-
-
-def _add_xbee(sub) -> None:
-    from quetzal.xbee import cli_xbee
-
-    cli_xbee.register(sub)
-
-
-def _add_log(sub) -> None:
-    from quetzal.log import cli_log
-
-    cli_log.register(sub)
-
-
-_COMMANDS = (_add_paper, _add_sim, _add_sitl, _add_calibrate, _add_noise, _add_params, _add_bench, _add_gcs,
-             _add_xbee, _add_log)
+_COMMANDS = (_add_paper, _add_sim, _registered("quetzal.sitl.cli_sitl"), _add_calibrate,
+             _registered("quetzal.calib.cli_noise"), _registered("quetzal.calib.cli_params"), _add_bench,
+             _registered("quetzal.gcs.cli_gcs"), _registered("quetzal.xbee.cli_xbee"),
+             _registered("quetzal.log.cli_log"))
 
 
 def build_parser() -> argparse.ArgumentParser:
