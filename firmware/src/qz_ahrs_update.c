@@ -66,28 +66,22 @@ static void clamp_bias(QzAhrs *a, float bx, float by, float bz)
  * The samples are smoothed first (a fifth of rest_filter_tau_s) so that the comparison sees the
  * noise in a fixed band: raw samples carry noise density x sqrt(rate), which at 1 kHz alone
  * exceeds a 2 deg/s threshold, and the same settings must hold at any sample rate. */
+/* One step of a first-order low-pass: y follows x by the fraction k. Same operations, in the same
+ * order, as writing it out per axis (no fused multiply-add: the core builds with ISO C11). */
+static inline QzVec3 follow(QzVec3 y, QzVec3 x, float k)
+{
+    y.x += k * (x.x - y.x);
+    y.y += k * (x.y - y.y);
+    y.z += k * (x.z - y.z);
+    return y;
+}
+
 static void detect_rest(QzAhrs *a, QzVec3 g_raw, QzVec3 f_raw)
 {
-    float kf = a->k_rest_fast;
-    QzVec3 g = a->rest_gyr_f, f = a->rest_acc_f;
-    g.x += kf * (g_raw.x - g.x);
-    g.y += kf * (g_raw.y - g.y);
-    g.z += kf * (g_raw.z - g.z);
-    f.x += kf * (f_raw.x - f.x);
-    f.y += kf * (f_raw.y - f.y);
-    f.z += kf * (f_raw.z - f.z);
-    a->rest_gyr_f = g;
-    a->rest_acc_f = f;
-    float k = a->k_rest;
-    QzVec3 gl = a->rest_gyr_lp, fl = a->rest_acc_lp;
-    gl.x += k * (g.x - gl.x);
-    gl.y += k * (g.y - gl.y);
-    gl.z += k * (g.z - gl.z);
-    fl.x += k * (f.x - fl.x);
-    fl.y += k * (f.y - fl.y);
-    fl.z += k * (f.z - fl.z);
-    a->rest_gyr_lp = gl;
-    a->rest_acc_lp = fl;
+    QzVec3 g = a->rest_gyr_f = follow(a->rest_gyr_f, g_raw, a->k_rest_fast);
+    QzVec3 f = a->rest_acc_f = follow(a->rest_acc_f, f_raw, a->k_rest_fast);
+    QzVec3 gl = a->rest_gyr_lp = follow(a->rest_gyr_lp, g, a->k_rest);
+    QzVec3 fl = a->rest_acc_lp = follow(a->rest_acc_lp, f, a->k_rest);
     float dgx = g.x - gl.x, dgy = g.y - gl.y, dgz = g.z - gl.z;
     float dfx = f.x - fl.x, dfy = f.y - fl.y, dfz = f.z - fl.z;
     float tg = a->settings.rest_gyr_rad_s, tf = a->settings.rest_acc_mps2;
