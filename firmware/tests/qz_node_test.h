@@ -247,4 +247,14 @@ static inline void bench_settle(Bench *b)
     }
 }
 
+/* Settled, linked, at zero throttle, the ARM command, and the tick that answers it. */
+static inline void bench_arm(Bench *b)
+{
+    bench_settle(b);
+    gcs_heartbeat(b);
+    gcs_manual(b, 0);
+    gcs_command(b, MAV_CMD_COMPONENT_ARM_DISARM, 1, 0, 0, 0, 0, 0, 0);
+    bench_tick(b);
+}
+
 #endif

@@ -11,14 +11,6 @@ static double pulse_us(int i, double t)
     return (min[i] + t * (7.6 - min[i])) * 200.0;
 }
 
-static void arm(Bench *bb)
-{
-    bench_settle(bb);
-    gcs_heartbeat(bb);
-    gcs_manual(bb, 0);
-    gcs_command(bb, MAV_CMD_COMPONENT_ARM_DISARM, 1, 0, 0, 0, 0, 0, 0);
-    bench_tick(bb);
-}
 
 static void heartbeat_at_1_hz_says_type_autopilot_and_armed_bit(void)
 {
@@ -39,7 +31,7 @@ static void heartbeat_at_1_hz_says_type_autopilot_and_armed_bit(void)
     QZ_CHECK((hb.base_mode & MAV_MODE_FLAG_CUSTOM_MODE_ENABLED) && !(hb.base_mode & MAV_MODE_FLAG_SAFETY_ARMED));
     QZ_CHECK(hb.system_status == MAV_STATE_STANDBY);
     QZ_CHECK(b.bad_frames == 0);
-    arm(&b);
+    bench_arm(&b);
     for (int k = 0; k < 11 && bench_find(&b, MAVLINK_MSG_ID_HEARTBEAT, 0) == NULL; k++) {
         bench_run_linked(&b, 1);
     }
@@ -108,7 +100,7 @@ static void arming_needs_the_link_and_low_throttle_and_says_why(void)
     QZ_CHECK(bench_said(&b, "Arm refused: throttle not low"));
     QZ_CHECK(!b.out.vehicle.armed);
 
-    arm(&b);
+    bench_arm(&b);
     QZ_CHECK(bench_ack(&b, MAV_CMD_COMPONENT_ARM_DISARM) == MAV_RESULT_ACCEPTED);
     QZ_CHECK(b.out.vehicle.armed && bench_said(&b, "Armed"));
 
@@ -122,7 +114,7 @@ static void arming_needs_the_link_and_low_throttle_and_says_why(void)
 static void manual_control_throttle_drives_every_esc(void)
 {
     bench_init(&b);
-    arm(&b);
+    bench_arm(&b);
     gcs_heartbeat(&b);
     gcs_manual(&b, 500); /* the paper's speed command: half */
     bench_tick(&b);
@@ -152,7 +144,7 @@ static void manual_control_throttle_drives_every_esc(void)
 static void link_loss_disarms_after_the_timeout_the_same_tick(void)
 {
     bench_init(&b);
-    arm(&b);
+    bench_arm(&b);
     uint64_t last = b.t_us - b.dt_us; /* the heartbeat of arm() */
     gcs_manual(&b, 500);
     bench_tick(&b);
@@ -177,7 +169,7 @@ static void hold_throttle_action_keeps_the_motors_on_link_loss(void)
     gcs_heartbeat(&b);
     gcs_param_set(&b, "FS_LINK_ACTION", 1.0f);
     bench_tick(&b);
-    arm(&b);
+    bench_arm(&b);
     gcs_manual(&b, 500);
     bench_tick(&b);
     for (int k = 0; k < 10; k++) {
@@ -192,7 +184,7 @@ static void kill_stops_the_motors_the_same_tick(void)
     /* Forced disarm (21196) and flight termination both kill. */
     for (int way = 0; way < 2; way++) {
         bench_init(&b);
-        arm(&b);
+        bench_arm(&b);
         gcs_heartbeat(&b);
         gcs_manual(&b, 800);
         bench_tick(&b);

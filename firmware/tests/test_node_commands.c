@@ -36,11 +36,7 @@ static void motor_test_is_refused_when_armed_or_malformed(void)
     gcs_command(&b, MAV_CMD_DO_MOTOR_TEST, 1, MOTOR_TEST_THROTTLE_PWM, 1500, 1, 0, 0, 0);
     bench_tick(&b);
     QZ_CHECK(bench_ack(&b, MAV_CMD_DO_MOTOR_TEST) == MAV_RESULT_DENIED);
-    bench_settle(&b);
-    gcs_heartbeat(&b);
-    gcs_manual(&b, 0);
-    gcs_command(&b, MAV_CMD_COMPONENT_ARM_DISARM, 1, 0, 0, 0, 0, 0, 0);
-    bench_tick(&b);
+    bench_arm(&b);
     QZ_CHECK(b.out.vehicle.armed);
     gcs_heartbeat(&b);
     gcs_command(&b, MAV_CMD_DO_MOTOR_TEST, 1, MOTOR_TEST_THROTTLE_PERCENT, 10, 1, 0, 0, 0);

@@ -83,11 +83,7 @@ static void replies_come_before_telemetry_and_none_is_lost_to_a_small_budget(voi
 static void bad_arguments_stop_the_motors_and_send_nothing(void)
 {
     bench_init(&b);
-    bench_settle(&b);
-    gcs_heartbeat(&b);
-    gcs_manual(&b, 0);
-    gcs_command(&b, MAV_CMD_COMPONENT_ARM_DISARM, 1, 0, 0, 0, 0, 0, 0);
-    bench_tick(&b);
+    bench_arm(&b);
     QZ_CHECK(b.out.vehicle.armed);
     QzNodeInputs in;
     memset(&in, 0, sizeof in);
@@ -127,11 +123,7 @@ static void signing_rejects_unsigned_and_replayed_commands(void)
     ground.timestamp = kNow10us;
 
     /* Unsigned: the heartbeat does not make a link, the arm is refused and counted. */
-    bench_settle(&b);
-    gcs_heartbeat(&b);
-    gcs_manual(&b, 0);
-    gcs_command(&b, MAV_CMD_COMPONENT_ARM_DISARM, 1, 0, 0, 0, 0, 0, 0);
-    bench_tick(&b);
+    bench_arm(&b);
     QZ_CHECK(!b.out.vehicle.armed && !b.out.link_ok);
     QZ_CHECK(bench_ack(&b, MAV_CMD_COMPONENT_ARM_DISARM) == MAV_RESULT_DENIED);
     QZ_CHECK(bench_said(&b, "Rejected unsigned"));
@@ -177,11 +169,7 @@ static void signing_rejects_unsigned_and_replayed_commands(void)
     memcpy(other, kKey, 32);
     other[0] ^= 0xFFu;
     bench_gcs_key(&b, other, kNow10us + 1000000u);
-    bench_settle(&b);
-    gcs_heartbeat(&b);
-    gcs_manual(&b, 0);
-    gcs_command(&b, MAV_CMD_COMPONENT_ARM_DISARM, 1, 0, 0, 0, 0, 0, 0);
-    bench_tick(&b);
+    bench_arm(&b);
     QZ_CHECK(stats().rx_bad_signature == 3u && !b.out.vehicle.armed);
     QZ_CHECK(bench_ack(&b, MAV_CMD_COMPONENT_ARM_DISARM) == -1);
 }
@@ -191,11 +179,7 @@ static void unsigned_heartbeats_cannot_hold_off_the_failsafe(void)
     bench_init(&b);
     qz_node_set_signing_key(&b.node, kKey, kNow10us);
     bench_gcs_key(&b, kKey, kNow10us);
-    bench_settle(&b);
-    gcs_heartbeat(&b);
-    gcs_manual(&b, 0);
-    gcs_command(&b, MAV_CMD_COMPONENT_ARM_DISARM, 1, 0, 0, 0, 0, 0, 0);
-    bench_tick(&b);
+    bench_arm(&b);
     QZ_CHECK(b.out.vehicle.armed);
     bench_gcs_key(&b, NULL, 0u);
     int ticks = 0;

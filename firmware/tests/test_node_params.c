@@ -109,11 +109,7 @@ static void an_accepted_set_is_live_echoed_and_saved(void)
     QZ_CHECK(b.out.params_changed && store.saves == 1 && store.saved_n == qz_params_count());
     QZ_CHECK_NEAR(store.saved[qz_params_find("ESC_MAX_DUTY1")], 10.0, 0.0);
     /* Full throttle on motor 1 now reaches 10 % duty: 2 ms at 50 Hz. */
-    bench_settle(&b);
-    gcs_heartbeat(&b);
-    gcs_manual(&b, 0);
-    gcs_command(&b, MAV_CMD_COMPONENT_ARM_DISARM, 1, 0, 0, 0, 0, 0, 0);
-    bench_tick(&b);
+    bench_arm(&b);
     gcs_heartbeat(&b);
     gcs_manual(&b, 1000);
     bench_tick(&b);
@@ -152,11 +148,7 @@ static void a_rejected_set_echoes_the_old_value_and_says_why(void)
 static void vehicle_settings_are_frozen_while_armed_link_settings_are_not(void)
 {
     bench_init(&b);
-    bench_settle(&b);
-    gcs_heartbeat(&b);
-    gcs_manual(&b, 0);
-    gcs_command(&b, MAV_CMD_COMPONENT_ARM_DISARM, 1, 0, 0, 0, 0, 0, 0);
-    bench_tick(&b);
+    bench_arm(&b);
     QZ_CHECK(b.out.vehicle.armed);
     gcs_heartbeat(&b);
     gcs_param_set(&b, "ESC_MAX_DUTY1", 9.0f);
