@@ -131,29 +131,20 @@ ESC = table(
     positive("min_duty_pct", (4,), high=100.0),
     positive("max_duty_pct", (4,), high=100.0),
 )
-GYRO = table(
-    real("m", (3,)),
-    real("b", (3,)),
+# The analog front end and calibration both sensors share (QzGyroSettings).
+_FRONT_END = (
     real("cal_matrix", (3, 3)),
     real("cal_bias", (3,)),
     positive("adc_vref_v"),
     integer("adc_full_scale", 1, 65535),
     real("zero_rate_v", (3,)),
     real("sensitivity_v_per_unit", (3,)),
-    positive("reading_unit_rad_s"),
     integer("rail_margin_counts", 0, 65535),
 )
+GYRO = table(real("m", (3,)), real("b", (3,)), *_FRONT_END, positive("reading_unit_rad_s"))
 
 # QzGyroSettings for the accelerometer: [firmware.acc] (readings in m/s^2; no per-axis paper fit)
-ACC = table(
-    real("cal_matrix", (3, 3)),
-    real("cal_bias", (3,)),
-    positive("adc_vref_v"),
-    integer("adc_full_scale", 1, 65535),
-    real("zero_rate_v", (3,)),
-    real("sensitivity_v_per_unit", (3,)),
-    integer("rail_margin_counts", 0, 65535),
-)
+ACC = table(*_FRONT_END)
 # QzAhrsSettings: [firmware.ahrs]
 AHRS = table(
     positive("tau_acc_s"),
