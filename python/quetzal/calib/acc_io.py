@@ -17,7 +17,7 @@ import numpy as np
 
 from quetzal.calib.acc import AccCalibration
 from quetzal.calib.acc_windows import AccCalibrationError, AccRecord
-from quetzal.calib.log_files import load_sim_log, raw_unit, read_table
+from quetzal.calib.log_files import is_sim_log, load_sim_log, raw_unit, read_table
 from quetzal.calib.log_files import write_json as _write_json
 
 __all__ = ["read_log", "read_csv", "read_sim_log", "calibration_document", "write_json", "FORMAT_VERSION",
@@ -31,15 +31,7 @@ STANDARD_GRAVITY = 9.80665
 
 def read_log(path, raw_unit: str = "auto") -> AccRecord:
     """A CSV or a simulator .npz (by its zip signature); ``raw_unit`` "auto", "counts" or "m/s^2"."""
-    path = Path(path)
-    try:
-        with path.open("rb") as fh:
-            zipped = fh.read(4) == b"PK\x03\x04"
-    except OSError as exc:
-        raise AccCalibrationError(f"{path}: cannot read it: {exc.strerror or exc}") from None
-    if zipped:
-        if raw_unit not in ("auto", "counts"):
-            raise AccCalibrationError(f"mixed units: {path} is a simulator log, whose readings are ADC counts")
+    if is_sim_log(path, raw_unit, error=AccCalibrationError):
         return read_sim_log(path)
     return read_csv(path, raw_unit)
 

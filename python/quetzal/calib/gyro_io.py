@@ -18,7 +18,7 @@ import numpy as np
 
 from quetzal.calib.gyro import GyroCalibration
 from quetzal.calib.gyro_plateaus import GyroCalibrationError, GyroRecord
-from quetzal.calib.log_files import load_sim_log, raw_unit, read_table
+from quetzal.calib.log_files import is_sim_log, load_sim_log, raw_unit, read_table
 from quetzal.calib.log_files import write_json as _write_json
 
 __all__ = ["read_log", "read_csv", "read_sim_log", "calibration_document", "write_json", "FORMAT_VERSION",
@@ -36,16 +36,7 @@ def read_log(path, raw_unit: str = "auto") -> GyroRecord:
     ``raw_unit``: "auto" (CSV: whole-number readings are counts, others deg/s;
     .npz: counts), "counts" or "deg/s".
     """
-    path = Path(path)
-    try:
-        with path.open("rb") as fh:
-            zipped = fh.read(4) == b"PK\x03\x04"
-    except OSError as exc:
-        raise GyroCalibrationError(f"{path}: cannot read it: {exc.strerror or exc}") from None
-    if zipped:
-        if raw_unit not in ("auto", "counts"):
-            raise GyroCalibrationError(f"mixed units: {path} is a simulator log, whose readings are ADC counts, "
-                                       f"not {raw_unit}")
+    if is_sim_log(path, raw_unit, error=GyroCalibrationError):
         return read_sim_log(path)
     return read_csv(path, raw_unit)
 

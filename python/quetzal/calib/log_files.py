@@ -10,7 +10,21 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["read_table", "raw_unit", "load_sim_log", "write_json"]
+__all__ = ["is_sim_log", "read_table", "raw_unit", "load_sim_log", "write_json"]
+
+
+def is_sim_log(path, raw_unit: str, *, error) -> bool:
+    """Whether ``path`` is a simulator log.npz (by its zip signature) rather than a CSV; a simulator log
+    holds ADC counts, so another ``raw_unit`` than "auto" or "counts" is refused for it."""
+    path = Path(path)
+    try:
+        with path.open("rb") as fh:
+            zipped = fh.read(4) == b"PK\x03\x04"
+    except OSError as exc:
+        raise error(f"{path}: cannot read it: {exc.strerror or exc}") from None
+    if zipped and raw_unit not in ("auto", "counts"):
+        raise error(f"mixed units: {path} is a simulator log, whose readings are ADC counts, not {raw_unit}")
+    return zipped
 
 
 def read_table(path, required: tuple, groups: tuple = (), optional: tuple = (), *, error) -> tuple[dict, list]:

@@ -87,32 +87,43 @@ def _array(doc: dict, key: str, shape: tuple, what: str) -> np.ndarray:
     return arr
 
 
+def _calibration(cal: dict, kind: str, sensor: str, unit: str, what: str) -> tuple[str, np.ndarray, np.ndarray]:
+    """A calibration document's (raw_unit, matrix (3, 3), bias (3,)), its kind, version and unit checked."""
+    if not isinstance(cal, dict) or cal.get("kind") != kind:
+        raise ParamsError(f"{what}: not a{'n' if sensor[0] in 'aeiou' else ''} {sensor} calibration (kind must be "
+                          f"'{kind}', from quetzal calibrate {kind.split('_')[0]})")
+    if cal.get("format_version") != 1:
+        raise ParamsError(f"{what}: format_version must be 1, got {cal.get('format_version')!r}")
+    raw = cal.get("raw_unit")
+    if raw not in ("counts", unit):
+        raise ParamsError(f"{what}: raw_unit must be 'counts' or '{unit}', got {raw!r}")
+    return raw, _array(cal, "matrix", (3, 3), what), _array(cal, "bias", (3,), what)
+
+
+def _in_readings(raw: str, matrix: np.ndarray, bias: np.ndarray, chain: Chain, unit_si: float, unit: str,
+                 si: str, what: str) -> tuple[np.ndarray, np.ndarray]:
+    """matrix, bias per raw unit -> per firmware reading: counts = (reading + z) / c gives matrix / c and
+    c bias - z; a calibration already in readings needs the firmware's reading unit to be the same."""
+    if raw == "counts":
+        c, z = chain.counts_to_reading()
+        return matrix / c[None, :], c * bias - z
+    if not math.isclose(chain.reading_unit_rad_s, unit_si, rel_tol=1e-6):
+        raise ParamsError(f"{what}: readings in {unit} but the firmware's reading unit is "
+                          f"{chain.reading_unit_rad_s:g} {si}")
+    return matrix.copy(), bias.copy()
+
+
 def gyro_in_readings(cal: dict, chain: Chain, what: str = "calibration") -> tuple[np.ndarray, np.ndarray, list]:
     """A gyro calibration document -> (cal_matrix (3, 3) rad/s per reading unit, cal_bias (3,) reading units, notes).
 
     A matrix row with null/NaN (an axis the fit could not calibrate) gets the nominal identity
     scale ``reading_unit_rad_s`` on its diagonal; a null bias becomes 0 reading units.
     """
-    if not isinstance(cal, dict) or cal.get("kind") != "gyro_calibration":
-        raise ParamsError(f"{what}: not a gyro calibration (kind must be 'gyro_calibration', from quetzal calibrate gyro)")
-    if cal.get("format_version") != 1:
-        raise ParamsError(f"{what}: format_version must be 1, got {cal.get('format_version')!r}")
-    unit = cal.get("raw_unit")
-    if unit not in ("counts", "deg/s"):
-        raise ParamsError(f"{what}: raw_unit must be 'counts' or 'deg/s', got {unit!r}")
-    matrix = _array(cal, "matrix", (3, 3), what)
-    bias = _array(cal, "bias", (3,), what)
+    unit, matrix, bias = _calibration(cal, "gyro_calibration", "gyro", "deg/s", what)
     if np.any(np.isinf(matrix)) or np.any(np.isinf(bias)):
         raise ParamsError(f"{what}: the matrix or bias is infinite")
-    if unit == "counts":
-        c, z = chain.counts_to_reading()
-        cal_matrix, cal_bias = matrix / c[None, :], c * bias - z
-    else:
-        # deg/s readings: the firmware's readings already, provided its reading unit is deg/s too.
-        if not math.isclose(chain.reading_unit_rad_s, math.pi / 180.0, rel_tol=1e-6):
-            raise ParamsError(f"{what}: readings in deg/s but the firmware's reading unit is "
-                              f"{chain.reading_unit_rad_s:g} rad/s")
-        cal_matrix, cal_bias = matrix.copy(), bias.copy()
+    # deg/s readings are the firmware's readings already, provided its reading unit is deg/s too.
+    cal_matrix, cal_bias = _in_readings(unit, matrix, bias, chain, math.pi / 180.0, "deg/s", "rad/s", what)
     notes = []
     for i, axis in enumerate(AXES):
         if not np.all(np.isfinite(cal_matrix[i])):
@@ -131,25 +142,10 @@ def acc_in_readings(cal: dict, chain: Chain, what: str = "accelerometer") -> tup
 
     The gyro's algebra: counts = (reading + z) / c, so cal_matrix = matrix / c and cal_bias = c bias - z.
     """
-    if not isinstance(cal, dict) or cal.get("kind") != "acc_calibration":
-        raise ParamsError(f"{what}: not an accelerometer calibration (kind must be 'acc_calibration', "
-                          "from quetzal calibrate acc)")
-    if cal.get("format_version") != 1:
-        raise ParamsError(f"{what}: format_version must be 1, got {cal.get('format_version')!r}")
-    unit = cal.get("raw_unit")
-    if unit not in ("counts", "m/s^2"):
-        raise ParamsError(f"{what}: raw_unit must be 'counts' or 'm/s^2', got {unit!r}")
-    matrix = _array(cal, "matrix", (3, 3), what)
-    bias = _array(cal, "bias", (3,), what)
+    unit, matrix, bias = _calibration(cal, "acc_calibration", "accelerometer", "m/s^2", what)
     if not (np.all(np.isfinite(matrix)) and np.all(np.isfinite(bias))):
         raise ParamsError(f"{what}: the matrix or bias is not finite")
-    if unit == "counts":
-        c, z = chain.counts_to_reading()
-        return matrix / c[None, :], c * bias - z
-    if not math.isclose(chain.reading_unit_rad_s, 1.0, rel_tol=1e-6):
-        raise ParamsError(f"{what}: readings in m/s^2 but the firmware's accelerometer reading unit is "
-                          f"{chain.reading_unit_rad_s:g} m/s^2")
-    return matrix.copy(), bias.copy()
+    return _in_readings(unit, matrix, bias, chain, 1.0, "m/s^2", "m/s^2", what)
 
 
 def esc_from_motors(doc: dict, what: str = "motors") -> tuple[list, list, list]:
