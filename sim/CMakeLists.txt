@@ -31,21 +31,8 @@ file(GLOB QZ_CORE_SOURCES CONFIGURE_DEPENDS "${QZ_FIRMWARE_DIR}/src/*.c")
 if(NOT QZ_CORE_SOURCES)
     message(FATAL_ERROR "no core sources in ${QZ_FIRMWARE_DIR}/src")
 endif()
-# The link's MAVLink 2 headers, generated as in firmware/CMakeLists.txt (tools/mavgen.py, pymavlink's
-# mavgen): QZ_PYTHON is a Python with pymavlink (make passes the project's .venv).
-set(QZ_PYTHON "" CACHE FILEPATH "Python interpreter with pymavlink, for mavgen")
-if(NOT QZ_PYTHON)
-    find_program(QZ_PYTHON_FOUND NAMES python3 python REQUIRED)
-    set(QZ_PYTHON "${QZ_PYTHON_FOUND}")
-endif()
-set(QZ_MAVLINK_DIR "${CMAKE_BINARY_DIR}/mavlink")
-add_custom_command(
-    OUTPUT "${QZ_MAVLINK_DIR}/common/mavlink.h"
-    COMMAND "${QZ_PYTHON}" "${QZ_ROOT}/tools/mavgen.py" "${QZ_MAVLINK_DIR}"
-    DEPENDS "${QZ_ROOT}/tools/mavgen.py"
-    COMMENT "Generating the MAVLink 2 C headers (pymavlink mavgen, common.xml)"
-    VERBATIM)
-add_custom_target(qz_mavlink DEPENDS "${QZ_MAVLINK_DIR}/common/mavlink.h")
+# The link's MAVLink 2 headers, generated as the firmware's build does.
+include("${QZ_FIRMWARE_DIR}/cmake/mavlink.cmake")
 
 add_library(quetzal_core STATIC ${QZ_CORE_SOURCES})
 target_include_directories(quetzal_core PUBLIC "${QZ_FIRMWARE_DIR}/include")

@@ -11,7 +11,6 @@ gives each window a reference specific force of g along it.
 from __future__ import annotations
 
 import datetime
-from pathlib import Path
 
 import numpy as np
 

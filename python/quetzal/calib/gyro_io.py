@@ -12,7 +12,6 @@ run is read too (the reference is the table rate on the table axis).
 from __future__ import annotations
 
 import datetime
-from pathlib import Path
 
 import numpy as np
 
