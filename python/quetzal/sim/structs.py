@@ -109,18 +109,11 @@ def firmware_settings(sc: Scenario):
     fw, s = sc.firmware, lib.qz_vehicle_default_settings()
     for name, value in fw.vehicle.items():
         assign(s, name, value)
-    for name, value in fw.attitude.items():
-        assign(s.attitude, name, value)
-    for name, value in fw.esc.items():
-        assign(s.esc, name, value)
-    for name, value in fw.acc.items():
-        assign(s.acc, name, value)
-    for name, value in fw.ahrs.items():
-        assign(s.ahrs, name, value)
-    for name, value in fw.control.items():
-        assign(s.control, name, value)
-    for name, value in fw.supervisor.items():
-        assign(s.supervisor, name, value)
+    # The module tables of [firmware] are named as the QzVehicleSettings fields they set.
+    for section in ("attitude", "esc", "acc", "ahrs", "control", "supervisor"):
+        module = getattr(s, section)
+        for name, value in getattr(fw, section).items():
+            assign(module, name, value)
     s.imu_rate_hz = fw.rate_hz
     for name, value in fw.gyro.items():
         if name not in ("m", "b"):
