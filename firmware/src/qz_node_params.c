@@ -46,7 +46,7 @@ QzStatus qz_node_param_change(QzNode *n, size_t index, float value, bool save, Q
     QzText scratch;
     why = why != NULL ? why : &scratch;
     qz_text_init(why);
-    if (qz_params_info(index, &info) != QZ_OK) {
+    if (qz_params_describe(index, &info) != QZ_OK) {
         qz_text_str(why, "Params: no such index");
         return QZ_ERR_ARG;
     }
@@ -98,7 +98,7 @@ void qz_node_params_load(QzNode *n)
     for (size_t i = 0; i < loaded; i++) {
         if (qz_params_set(&cand, i, values[i]) != QZ_OK) {
             QzParamInfo info;
-            qz_params_info(i, &info);
+            qz_params_describe(i, &info);
             qz_text_str(&t, bad == 0 ? " " : ",");
             qz_text_str(&t, info.name);
             bad++;

@@ -11,7 +11,7 @@
 static bool param_value(QzTxContext *c, size_t index)
 {
     QzParamInfo info;
-    if (qz_params_info(index, &info) != QZ_OK) {
+    if (qz_params_describe(index, &info) != QZ_OK) {
         return true;
     }
     if (!qz_link_room(c->l, c->tx, MAVLINK_MSG_ID_PARAM_VALUE_LEN)) {

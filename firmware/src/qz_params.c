@@ -225,21 +225,30 @@ static float read_value(const Entry *e, QzVehicleSettings *v, QzLinkSettings *l)
     return (float)read_uint(p, e->size);
 }
 
-QzStatus qz_params_info(size_t index, QzParamInfo *info)
+QzStatus qz_params_describe(size_t index, QzParamInfo *info)
 {
     if (index >= kCount || info == NULL) {
         return QZ_ERR_ARG;
     }
     const Entry *e = &kTable[index];
-    QzVehicleSettings v = qz_vehicle_default_settings();
-    QzLinkSettings l = qz_link_default_settings();
     info->name = e->name;
     info->path = e->path;
     info->unit = e->unit;
     info->type = e->ctype == CT_FLOAT ? QZ_PARAM_FLOAT : QZ_PARAM_INT32;
     info->min_value = e->min_value;
     info->max_value = e->max_value;
-    info->default_value = read_value(e, &v, &l);
+    info->default_value = NAN;
+    return QZ_OK;
+}
+
+QzStatus qz_params_info(size_t index, QzParamInfo *info)
+{
+    if (qz_params_describe(index, info) != QZ_OK) {
+        return QZ_ERR_ARG;
+    }
+    QzVehicleSettings v = qz_vehicle_default_settings();
+    QzLinkSettings l = qz_link_default_settings();
+    info->default_value = read_value(&kTable[index], &v, &l);
     return QZ_OK;
 }
 

@@ -141,8 +141,22 @@ static void apply_refuses_what_the_modules_refuse(void)
     QZ_CHECK_NEAR(v.supervisor.arm_max_throttle, 0.123, 1e-7); /* untouched */
 }
 
+/* describe is info without the default: every other field the same, for every row. */
+static void describe_is_info_without_the_default(void)
+{
+    for (size_t i = 0; i < qz_params_count(); i++) {
+        QzParamInfo a, d;
+        QZ_CHECK(qz_params_info(i, &a) == QZ_OK && qz_params_describe(i, &d) == QZ_OK);
+        QZ_CHECK(a.name == d.name && a.path == d.path && a.unit == d.unit && a.type == d.type);
+        QZ_CHECK(a.min_value == d.min_value && a.max_value == d.max_value && isnan(d.default_value));
+    }
+    QzParamInfo x;
+    QZ_CHECK(qz_params_describe(qz_params_count(), &x) == QZ_ERR_ARG);
+}
+
 int main(void)
 {
+    QZ_RUN(describe_is_info_without_the_default);
     QZ_RUN(every_name_is_short_unique_and_found_again);
     QZ_RUN(defaults_are_the_papers_values);
     QZ_RUN(paths_are_the_keys_quetzal_params_writes);

@@ -59,6 +59,10 @@ size_t qz_params_count(void);
 /* QZ_ERR_ARG when index >= qz_params_count() or info is NULL. */
 QzStatus qz_params_info(size_t index, QzParamInfo *info);
 
+/* As qz_params_info without the default (default_value is NaN): the default is read out of the
+ * modules' default settings, which is far more work than the table row (PARAM_VALUE needs no default). */
+QzStatus qz_params_describe(size_t index, QzParamInfo *info);
+
 /* Table index of a name (exact match, at most QZ_PARAM_NAME_LEN characters compared); -1 if none. */
 int qz_params_find(const char *name);
 
