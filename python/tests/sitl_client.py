@@ -34,9 +34,9 @@ class Sitl:
         self.port = free_udp_port()
         self.params = tmp_path / "params.json"
         if not self.params.exists():
-            # A quick start: the estimator converges in 0.5 s and finds the bias after 0.3 s at rest,
-            # so the supervisor's arming checks pass about a second after boot (defaults: ~6 s).
-            self.params.write_text(json.dumps({"params": {"EST_TAU_ACC": 0.25, "EST_REST_TIME": 0.3, "EST_REST_TAU": 0.1}}))
+            from quetzal.sitl.params_file import QUICK_START
+
+            self.params.write_text(json.dumps({"params": QUICK_START}))
         args = [*QUETZAL, "sitl", *([scenario] if scenario else []), "--gcs", f"udp:127.0.0.1:{self.port}",
                 "--params", str(self.params), *(() if "--verbose" in extra else ("--quiet",)), *(e for e in extra if e != "--verbose")]
         if key is not None:

@@ -78,14 +78,10 @@ class _Watch:
         return tx
 
 
-# The estimator converges in 0.5 s and finds the gyro bias after 0.3 s at rest with these, so the
-# supervisor's arming checks pass about a second after boot (the defaults take about 6 s).
-QUICK_START = {"EST_TAU_ACC": 0.25, "EST_REST_TIME": 0.3, "EST_REST_TAU": 0.1}
-
-
 def _engine(tmp: Path, params: dict):
     from quetzal.sitl.cli_sitl import DEFAULT_SCENARIO
     from quetzal.sitl.engine import Engine
+    from quetzal.sitl.params_file import QUICK_START
 
     path = tmp / "params.json"
     path.write_text(json.dumps({"params": {**QUICK_START, **params}}))

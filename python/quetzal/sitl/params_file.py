@@ -16,7 +16,12 @@ from pathlib import Path
 
 from quetzal.core import ffi, lib
 
-__all__ = ["ParamFile", "param_table", "ParamTableEntry"]
+__all__ = ["ParamFile", "param_table", "ParamTableEntry", "QUICK_START"]
+
+# Parameters for a quick start in tests and benches: the estimator converges in 0.5 s and finds the
+# gyro bias after 0.3 s at rest, so the supervisor's arming checks pass about a second after boot
+# (with the defaults, about 6 s: docs/safety.md).
+QUICK_START = {"EST_TAU_ACC": 0.25, "EST_REST_TIME": 0.3, "EST_REST_TAU": 0.1}
 
 
 class ParamTableEntry:
