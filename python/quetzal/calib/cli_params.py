@@ -18,7 +18,7 @@ PROG = "quetzal params"
 def register(subparsers) -> None:
     """Adds the ``params`` command to ``subparsers`` (quetzal's top level)."""
     p = subparsers.add_parser(
-        "params", help="turn gyro (and motor) calibration JSON into a firmware parameter file",
+        "params", help="turn gyro (and accelerometer, motor) calibration JSON into a firmware parameter file",
         description="Converts the gyro calibration of `quetzal calibrate gyro` (raw units) into the firmware's "
                     "reading units, cal_bias = c bias - z and cal_matrix = matrix / c, with c and z from the "
                     "firmware's ADC chain (the C defaults, or a scenario's [firmware.gyro]), and the motor "
