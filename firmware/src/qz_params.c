@@ -103,6 +103,8 @@ static const Entry kTable[] = {
     VI("EST_RK4_RATES", attitude.rates, CT_ENUM, 0.0f, 1.0f),
     VF("EST_RK4_MAX_DT", attitude.max_dt_s, "s", 1e-3f, 100.0f),
     VF("IMU_RATE", imu_rate_hz, "Hz", 1.0f, 10000.0f),
+    VI("EST_RATE_DIV", ahrs_divider, CT_UINT, 1.0f, 16.0f),
+    VI("CTL_RATE_DIV", control_divider, CT_UINT, 1.0f, 16.0f),
     /* The mixer ("+" or "X", arm, kM/kF, full thrust per rotor, air mode). */
     VI("MIX_FRAME", mixer.frame, CT_ENUM, 0.0f, 1.0f),
     VF("MIX_ARM_LEN", mixer.arm_length_m, "m", 0.01f, 5.0f),

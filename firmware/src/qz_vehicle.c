@@ -12,7 +12,11 @@ QzVehicleSettings qz_vehicle_default_settings(void)
     s.acc = qz_acc_default_settings();
     s.estimator = QZ_ESTIMATOR_QUETZAL;
     s.ahrs = qz_ahrs_default_settings();
-    s.imu_rate_hz = 10.0f; /* the paper's acquisition period, 100 ms */
+    /* A 1 kHz loop, the closed-loop modes' rate; the paper's 10 Hz (its 100 ms acquisition
+     * period) is IMU_RATE 10 and still flies OPEN_LOOP. */
+    s.imu_rate_hz = 1000.0f;
+    s.ahrs_divider = 1u;
+    s.control_divider = 1u;
     s.attitude = qz_paper_attitude_default_settings();
     s.mixer = qz_airframe_mixer_settings(&s.airframe);
     s.esc = qz_esc_default_settings();
@@ -36,9 +40,10 @@ QzStatus qz_vehicle_init(QzVehicle *v, const QzVehicleSettings *s)
     QzEuler level = {0.0f, 0.0f, 0.0f};
     /* Validate every module before touching *v, so a bad set leaves the old vehicle intact. */
     if (!(s->imu_rate_hz >= 1.0f && s->imu_rate_hz <= 100000.0f) ||
+        s->ahrs_divider < 1u || s->ahrs_divider > 16u || s->control_divider < 1u || s->control_divider > 16u ||
         (s->estimator != QZ_ESTIMATOR_QUETZAL && s->estimator != QZ_ESTIMATOR_PAPER) ||
         qz_gyro_check_settings(&s->gyro) != QZ_OK || qz_gyro_check_settings(&s->acc) != QZ_OK ||
-        qz_ahrs_init(&ahrs, &s->ahrs, 1.0f / s->imu_rate_hz) != QZ_OK ||
+        qz_ahrs_init(&ahrs, &s->ahrs, (float)s->ahrs_divider / s->imu_rate_hz) != QZ_OK ||
         qz_mixer_init(&mixer, &s->mixer) != QZ_OK ||
         qz_paper_attitude_init(&attitude, &s->attitude, level) != QZ_OK ||
         qz_esc_output_at(&s->esc, false, idle, s->imu_rate_hz, s->timer_clock_hz, s->timer_max_counts,
@@ -48,11 +53,17 @@ QzStatus qz_vehicle_init(QzVehicle *v, const QzVehicleSettings *s)
         qz_control_check_settings(&s->control) != QZ_OK) {
         return QZ_ERR_ARG;
     }
-    /* The controller's filters need the loop well above their cut-off: at the paper's 10 Hz only
-     * OPEN_LOOP flies, and a closed-loop mode request is refused (reported each tick). */
-    v->control_available = qz_control_init(&control, &s->control, 1.0f / s->imu_rate_hz) == QZ_OK;
+    /* The controller's filters need their update rate well above their cut-off: at the paper's
+     * 10 Hz only OPEN_LOOP flies, and a closed-loop mode request is refused (reported each tick). */
+    v->control_available =
+        qz_control_init(&control, &s->control, (float)s->control_divider / s->imu_rate_hz) == QZ_OK;
     v->control = control;
     v->mixer_saturation = 0u;
+    v->ahrs_phase = 0u;
+    v->control_phase = 0u;
+    v->gyro_sum = v->acc_sum = (QzVec3){0.0f, 0.0f, 0.0f};
+    v->gyro_n = v->acc_n = 0u;
+    v->held_rate_sp = v->held_torque_nm = (QzVec3){0.0f, 0.0f, 0.0f};
     v->settings = *s;
     v->mixer = mixer;
     v->attitude = attitude;
@@ -85,12 +96,39 @@ static QzStatus update_paper(QzVehicle *v, const QzVehicleInputs *in, QzVec3 rat
     return status;
 }
 
-/* Quetzal's estimator, one fixed-period update per tick. Saturated axes are passed as NaN so
- * the estimator rejects them: a railed gyro or accelerometer says nothing true. */
+/* Adds a good sample to the window's sum; a saturated one is left out: a railed gyro or
+ * accelerometer says nothing true. */
+static void accumulate(QzVec3 *sum, uint8_t *n, const QzGyroSample *sample)
+{
+    if (sample->saturated == 0) {
+        *sum = qz_vec3_add(*sum, sample->rate);
+        (*n)++;
+    }
+}
+
+/* The window's mean, or NaN (which the estimator rejects and reports) when no sample was good.
+ * The mean rate over the window integrates the window's rotation to first order, and it is the
+ * decimation's anti-alias filter. */
+static QzVec3 window_mean(QzVec3 *sum, uint8_t *n)
+{
+    QzVec3 mean = *n == 0u ? (QzVec3){NAN, NAN, NAN} : qz_vec3_scale(*sum, 1.0f / (float)*n);
+    *sum = (QzVec3){0.0f, 0.0f, 0.0f};
+    *n = 0u;
+    return mean;
+}
+
+/* Quetzal's estimator: one fixed-period update every ahrs_divider ticks, on the mean of their
+ * samples (with a divider of 1, each sample itself). */
 static void update_ahrs(QzVehicle *v, const QzVehicleOutputs *out, uint32_t *flags)
 {
-    QzVec3 gyr = out->gyro.saturated != 0 ? (QzVec3){NAN, NAN, NAN} : out->gyro.rate;
-    QzVec3 acc = out->acc.saturated != 0 ? (QzVec3){NAN, NAN, NAN} : out->acc.rate;
+    accumulate(&v->gyro_sum, &v->gyro_n, &out->gyro);
+    accumulate(&v->acc_sum, &v->acc_n, &out->acc);
+    if (++v->ahrs_phase < v->settings.ahrs_divider) {
+        return;
+    }
+    v->ahrs_phase = 0u;
+    QzVec3 gyr = window_mean(&v->gyro_sum, &v->gyro_n);
+    QzVec3 acc = window_mean(&v->acc_sum, &v->acc_n);
     /* Armed, the vehicle is never at rest, however still it hovers: a slow swing on a tether or
      * the stand must not be learned as gyro bias (it was, all the time, in the tethered hover). */
     if (v->armed) {
@@ -162,20 +200,31 @@ static void fly(QzVehicle *v, const QzVehicleInputs *in, float throttle, QzVehic
     out->rate_sp = (QzVec3){0.0f, 0.0f, 0.0f};
     out->torque_nm = (QzVec3){0.0f, 0.0f, 0.0f};
     float collective = 0.0f;
-    if (!v->armed) {
+    if (!v->armed || out->mode == QZ_FLIGHT_OPEN_LOOP) {
+        /* A switch to a closed-loop mode starts from rest, with a controller update at once. */
         qz_control_reset(&v->control);
-        v->mixer_saturation = 0u;
-    } else if (out->mode == QZ_FLIGHT_OPEN_LOOP) {
-        collective = throttle * throttle * full;
-        qz_control_reset(&v->control); /* a switch to a closed-loop mode starts from rest */
+        v->control_phase = 0u;
+        if (!v->armed) {
+            v->mixer_saturation = 0u;
+        } else {
+            collective = throttle * throttle * full;
+        }
     } else {
-        QzVec3 rate = qz_vec3_sub(out->gyro.rate, out->gyro_bias);
-        out->rate_sp = out->mode == QZ_FLIGHT_STABILIZED
-                           ? qz_control_stabilized(&v->control, out->q, in->stick[0], in->stick[1], in->stick[2])
-                           : qz_control_rate_setpoint(cs, in->stick[0], in->stick[1], in->stick[2]);
-        QzRateOutput ro;
-        qz_control_rate(&v->control, out->rate_sp, rate, v->mixer_saturation, &ro);
-        out->torque_nm = ro.torque_nm;
+        if (v->control_phase == 0u) {
+            QzVec3 rate = qz_vec3_sub(out->gyro.rate, out->gyro_bias);
+            v->held_rate_sp = out->mode == QZ_FLIGHT_STABILIZED
+                                  ? qz_control_stabilized(&v->control, out->q, in->stick[0], in->stick[1],
+                                                          in->stick[2])
+                                  : qz_control_rate_setpoint(cs, in->stick[0], in->stick[1], in->stick[2]);
+            QzRateOutput ro;
+            qz_control_rate(&v->control, v->held_rate_sp, rate, v->mixer_saturation, &ro);
+            v->held_torque_nm = ro.torque_nm;
+        }
+        /* Between controller updates the mixer keeps its torque, and takes the new throttle. */
+        v->control_phase = (uint8_t)(v->control_phase + 1u >= v->settings.control_divider ? 0u
+                                                                                           : v->control_phase + 1u);
+        out->rate_sp = v->held_rate_sp;
+        out->torque_nm = v->held_torque_nm;
         collective = qz_thrust_for_throttle(throttle, cs->thrust_model_factor) * full;
     }
     qz_mixer_mix(&v->mixer, collective, out->torque_nm, &out->mix);

@@ -1,6 +1,7 @@
 /*
  * A ground station in a test: builds MAVLink frames with the generated helpers (pack_status on
- * its own status, signed when given a key), feeds them to qz_node_step at 10 Hz tick times, and
+ * its own status, signed when given a key), feeds them to qz_node_step at the node's loop rate
+ * (bench_init: the paper's 10 Hz, from a store that says IMU_RATE 10), and
  * frames what the node sends back with the library's re-entrant parser, checking the signature
  * of every frame when the bench holds a key. Shared by the test_node*.c programs.
  */
@@ -51,11 +52,12 @@ static inline uint16_t bench_acc_counts(float f_mps2)
     return (uint16_t)lroundf((1.65f + 0.3f / 9.80665f * f_mps2) / 3.3f * 1023.0f);
 }
 
+/* Ticks at the loop rate the node runs (its IMU_RATE, as its store left it). */
 static inline void bench_init_store(Bench *b, const QzParamStore *store)
 {
     memset(b, 0, sizeof *b);
     QZ_CHECK(qz_node_init(&b->node, store, NODE_SYSID) == QZ_OK);
-    b->dt_us = 100000u;
+    b->dt_us = (uint64_t)lroundf(1e6f / b->node.vehicle.settings.imu_rate_hz);
     for (int i = 0; i < 3; i++) {
         b->gyro_counts[i] = bench_gyro_counts(0.0f);
         b->acc_counts[i] = bench_acc_counts(i == 2 ? -9.80665f : 0.0f);
@@ -66,7 +68,28 @@ static inline void bench_init_store(Bench *b, const QzParamStore *store)
     b->gcs_rx.parse_state = MAVLINK_PARSE_STATE_IDLE;
 }
 
-static inline void bench_init(Bench *b) { bench_init_store(b, NULL); }
+/* A board whose saved set is the defaults but for the paper's 10 Hz loop: most node tests count
+ * ticks of its 100 ms period (test_node_rate.c runs the default 1 kHz loop). */
+static inline int bench_paper_rate_load(void *ctx, float *values, size_t n)
+{
+    (void)ctx;
+    QzParams p;
+    qz_params_defaults(&p);
+    for (size_t i = 0; i < n; i++) {
+        values[i] = p.value[i];
+    }
+    int rate = qz_params_find("IMU_RATE");
+    if (rate >= 0 && (size_t)rate < n) {
+        values[rate] = 10.0f;
+    }
+    return (int)n;
+}
+
+static inline void bench_init(Bench *b)
+{
+    const QzParamStore paper_rate = {NULL, bench_paper_rate_load, NULL};
+    bench_init_store(b, &paper_rate);
+}
 
 /* The ground signs its frames with this key from now on (NULL: unsigned). */
 static inline void bench_gcs_key(Bench *b, const uint8_t *key, uint64_t timestamp_10us)
@@ -242,7 +265,7 @@ static inline void bench_run_linked(Bench *b, int ticks)
 static inline void bench_settle(Bench *b)
 {
     if (!b->settled) {
-        bench_run_linked(b, 70);
+        bench_run_linked(b, (int)(7000000u / b->dt_us)); /* 7 s at any loop rate */
         b->settled = true;
     }
 }

@@ -49,7 +49,8 @@ static void defaults_are_the_papers_values(void)
     QZ_CHECK_NEAR(default_of("FS_LINK_TIMEOUT"), 0.5, 0.0);
     QZ_CHECK_NEAR(default_of("FS_LINK_ACTION"), 0.0, 0.0);
     QZ_CHECK_NEAR(default_of("SR_HEARTBEAT"), 1.0, 0.0);
-    QZ_CHECK_NEAR(default_of("IMU_RATE"), 10.0, 0.0);
+    /* Not the paper's 10 Hz: issue 7 makes the loop 1 kHz by default (10 is still in range). */
+    QZ_CHECK_NEAR(default_of("IMU_RATE"), 1000.0, 0.0);
 }
 
 static void paths_are_the_keys_quetzal_params_writes(void)
@@ -88,7 +89,7 @@ static void default_set_flies_exactly_as_the_default_vehicle(void)
     for (int k = 0; k < 200; k++) {
         QzVehicleInputs in;
         memset(&in, 0, sizeof in);
-        in.time_us = 100000u * (uint64_t)k;
+        in.time_us = 1000u * (uint64_t)k; /* the default 1 kHz loop */
         for (int i = 0; i < 3; i++) {
             in.gyro_counts[i] = (uint16_t)qz_test_uniform(&seed, 380.0f, 460.0f);
             in.acc_counts[i] = (uint16_t)qz_test_uniform(&seed, 200.0f, 800.0f);

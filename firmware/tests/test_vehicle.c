@@ -1,43 +1,23 @@
 /* One vehicle tick end to end: ADC counts in, attitude and ESC pulses out. */
-#include "qz_test.h"
-#include "quetzal/qz_vehicle.h"
+#include "qz_vehicle_test.h"
 
 #include <string.h>
 
-static QzVehicle make(void)
+/* These tests step the paper's 100 ms acquisition period, so the vehicle is set to 10 Hz
+ * (the default loop is 1 kHz). */
+static QzVehicleSettings paper_rate(void)
 {
     QzVehicleSettings s = qz_vehicle_default_settings();
+    s.imu_rate_hz = 10.0f;
+    return s;
+}
+
+static QzVehicle make(void)
+{
+    QzVehicleSettings s = paper_rate();
     QzVehicle v;
     QZ_CHECK(qz_vehicle_init(&v, &s) == QZ_OK);
     return v;
-}
-
-/* Counts of the default gyro for a rate in deg/s (identity calibration), as an ADC rounds. */
-static uint16_t counts(float rate_dps)
-{
-    return (uint16_t)lroundf((1.35f + 0.002f * rate_dps) / 3.3f * 1023.0f);
-}
-
-/* Counts of the default accelerometer for a specific force in m/s^2 (1.65 V at 0, 0.3 V per g). */
-static uint16_t acc_counts(float f_mps2)
-{
-    return (uint16_t)lroundf((1.65f + 0.3f / 9.80665f * f_mps2) / 3.3f * 1023.0f);
-}
-
-/* Level and still: FRD body, the specific force points up (-z). */
-static QzVehicleInputs at_rest(uint64_t t_us)
-{
-    QzVehicleInputs in;
-    memset(&in, 0, sizeof in);
-    in.time_us = t_us;
-    for (int i = 0; i < 3; i++) {
-        in.gyro_counts[i] = counts(0.0f);
-        in.acc_counts[i] = acc_counts(i == 2 ? -9.80665f : 0.0f);
-    }
-    in.mode = QZ_FLIGHT_OPEN_LOOP;
-    in.link_ok = true;       /* the ground station is there */
-    in.battery_v = NAN;      /* not measured */
-    return in;
 }
 
 /* Still and level until the estimator has converged (2 tau_acc = 6 s) and found the bias at rest,
@@ -151,7 +131,7 @@ static void a_rolling_table_is_integrated_from_adc_counts(void)
     /* 10 Hz samples of a table turning about x at ~20 deg/s. The ADC quantises every axis (the
      * zero-rate count itself reads 0.8 deg/s), so the body turns at the constant measured rate w:
      * the attitude after 5 s must be exp(w * 5 s). */
-    QzVehicleSettings s = qz_vehicle_default_settings();
+    QzVehicleSettings s = paper_rate();
     s.estimator = QZ_ESTIMATOR_PAPER; /* the paper's gyro-only integration */
     QzVehicle v;
     QZ_CHECK(qz_vehicle_init(&v, &s) == QZ_OK);

@@ -48,16 +48,21 @@ def test_a_closed_loop_mode_is_refused_at_the_papers_10_hz():
     assert not np.any(at_1khz.fw_flags & lib.QZ_VEHICLE_MODE_REFUSED)
 
 
-@pytest.mark.parametrize("protocol", ["pwm400", "oneshot125"])
-def test_a_stabilized_roll_step_is_fast_and_reaches_the_setpoint(protocol):
+# The loop as the issue asks (1 kHz) with 400 Hz and OneShot125 ESCs, and an 8 kHz loop whose
+# estimator and controller run at 1 kHz (EST_RATE_DIV, CTL_RATE_DIV = 8: Betaflight's shape).
+@pytest.mark.parametrize("protocol, rate_hz, divider", [("pwm400", 1000.0, 1), ("oneshot125", 1000.0, 1),
+                                                         ("oneshot125", 8000.0, 8)])
+def test_a_stabilized_roll_step_is_fast_and_reaches_the_setpoint(protocol, rate_hz, divider):
     from quetzal.bench.control import STEP_DEG, T_STEP, _roll_pitch_deg, step_metrics
 
     log = sim.run(sim.parse_scenario({
         "scenario": {"name": "step", "duration_s": 13.0, "seed": 11, "log_rate_hz": 1000.0},
         "airframe": {"esc_start_duty_pct": 5.2, "esc_full_duty_pct": 7.6},
         "mount": {"kind": "gimbal", "roll_limit_deg": 30.0, "pitch_limit_deg": 30.0},
-        "firmware": {"rate_hz": 1000.0, "esc": {"protocol": protocol, "min_duty_pct": [5.4] * 4,
-                                                "max_duty_pct": [7.6] * 4}, "gyro": PAPER_GYRO},
+        "firmware": {"rate_hz": rate_hz, "ahrs_divider": divider, "control_divider": divider,
+                     "esc": {"protocol": protocol, "min_duty_pct": [5.4] * 4, "max_duty_pct": [7.6] * 4,
+                             "oneshot_rate_hz": 2000.0},  # OneShot125's up-to-250 us frames need <= 4 kHz
+                     "gyro": PAPER_GYRO},
         "script": [{"t_s": 0.5, "cmd": "mode", "mode": "stabilized"}, {"t_s": 7.0, "cmd": "arm"},
                    {"t_s": 7.2, "cmd": "throttle", "value": 0.35},
                    {"t_s": T_STEP, "cmd": "sticks", "value": [STEP_DEG / 30.0, 0.0, 0.0]}]}))

@@ -162,3 +162,11 @@ def test_key_tables_match_the_c_structs():
     assert [getattr(lib, f"QZ_FLIGHT_{m.upper()}") for m in K.MODES] == list(K.MODES.values())
     assert [getattr(lib, f"QS_FAULT_{f.upper()}") for f in K.FAULTS] == list(range(len(K.FAULTS)))
     assert [getattr(lib, f"QS_MOUNT_{k.upper()}") for k in K.MOUNT_KINDS] == [0, 1, 2, 3]
+
+
+def test_a_scenario_without_a_rate_runs_the_firmwares_default_loop():
+    # The scenario parser is pure Python, so it keeps its own copy of the C default loop rate.
+    from quetzal.core import lib
+    from quetzal.sim.scenario import DEFAULT_FIRMWARE_RATE_HZ
+
+    assert DEFAULT_FIRMWARE_RATE_HZ == lib.qz_vehicle_default_settings().imu_rate_hz == 1000.0

@@ -50,6 +50,11 @@ typedef struct {
     QzEstimator estimator;
     QzAhrsSettings ahrs;
     float imu_rate_hz;            /* the rate qz_step is called at (qz_ahrs runs at a fixed period) */
+    uint8_t ahrs_divider;         /* the estimator updates every this many ticks, on the mean of their
+                                     gyro and accelerometer samples (1: every tick; 1..16) */
+    uint8_t control_divider;      /* the attitude and rate controllers run every this many ticks and
+                                     their torque is held in between; the mixer and ESCs run every
+                                     tick (1..16) */
     QzPaperAttitudeSettings attitude;
     QzMixerSettings mixer;
     QzEscSettings esc;
@@ -127,6 +132,10 @@ typedef struct {
     QzMixer mixer;
     QzControl control;
     bool control_available;       /* the loop rate allows the controller (see settings.control) */
+    uint8_t ahrs_phase, control_phase; /* ticks since the last estimator / controller update */
+    QzVec3 gyro_sum, acc_sum;     /* good samples since the last estimator update ... */
+    uint8_t gyro_n, acc_n;        /* ... and how many */
+    QzVec3 held_rate_sp, held_torque_nm; /* the controller's last outputs, between its updates */
     uint8_t mixer_saturation;     /* QZ_CONTROL_SAT_* of the last tick, for anti-windup */
     QzSupervisor supervisor;
     bool arm_input;               /* the arm input of the last tick (edges are requests) */
@@ -145,8 +154,9 @@ typedef struct {
 #define QZ_GYRO_STUCK_MS 500
 #define QZ_GYRO_STUCK_SAMPLES 250
 
-/* The paper's vehicle: GAUI 330X, its gyros and ESCs, 10 Hz, Quetzal's estimator (the paper's
- * RK4 with h = 0.1 s selectable), a 1 MHz 32-bit timer. */
+/* The paper's vehicle: GAUI 330X, its gyros and ESCs, a 1 kHz loop (the paper's 10 Hz is
+ * imu_rate_hz = 10), estimator and controller every tick, Quetzal's estimator (the paper's RK4 with
+ * h = 0.1 s selectable), a 1 MHz 32-bit timer. */
 QzVehicleSettings qz_vehicle_default_settings(void);
 
 /* QZ_ERR_ARG (vehicle untouched) when any module's settings are invalid. Starts disarmed, level. */

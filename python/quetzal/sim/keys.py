@@ -118,6 +118,8 @@ FIRMWARE = table(
     positive("rate_hz", high=100000.0),
     choice("estimator", quetzal=0, paper=1),
     refused("imu_rate_hz", "set [firmware] rate_hz instead: the IMU is sampled once per firmware tick"),
+    integer("ahrs_divider", 1, 16),
+    integer("control_divider", 1, 16),
     integer("timer_clock_hz", 1, 2**32 - 1),
     integer("timer_max_counts", 0, 2**32 - 1),
     nonneg("battery_ref_v", high=100.0),

@@ -22,7 +22,9 @@ from quetzal.sim.schema import Bad, ScenarioError, describe, number, section, un
 __all__ = ["Scenario", "Mount", "Sensors", "Firmware", "Command", "ScenarioError", "load_scenario",
            "parse_scenario", "DEFAULT_FIRMWARE_RATE_HZ"]
 
-DEFAULT_FIRMWARE_RATE_HZ = 10.0  # the paper's gyro acquisition rate
+# The C core's default loop rate (qz_vehicle_default_settings; test_sim_scenario checks they
+# agree): 1 kHz. The paper's scenarios give its 10 Hz acquisition rate explicitly.
+DEFAULT_FIRMWARE_RATE_HZ = 1000.0
 DEFAULT_PLANT_STEP_S = 1e-3
 SECTIONS = ("scenario", "airframe", "sensors", "mount", "firmware", "script")
 
