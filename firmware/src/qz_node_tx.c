@@ -132,8 +132,11 @@ void qz_node_transmit(QzNode *n, const QzNodeInputs *in, const QzNodeOutputs *ou
     QzLinkState *l = c.l;
     bool rescan = !l->schedule_set || l->params_changed;
     if (!l->schedule_set) {
+        /* Each stream starts 1 ms after the one before, and keeps that phase (its period restarts
+         * only when it falls behind): in a loop of 1 kHz or more no two streams share a tick, so
+         * no tick packs every message (at the paper's 10 Hz they all share the one tick). */
         for (int s = 0; s < QZ_STREAM_COUNT; s++) {
-            l->next_due_us[s] = in->time_us;
+            l->next_due_us[s] = in->time_us + 1000u * (uint64_t)s;
         }
         l->schedule_set = true;
     }

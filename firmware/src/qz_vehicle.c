@@ -121,14 +121,20 @@ static QzVec3 window_mean(QzVec3 *sum, uint8_t *n)
  * samples (with a divider of 1, each sample itself). */
 static void update_ahrs(QzVehicle *v, const QzVehicleOutputs *out, uint32_t *flags)
 {
-    accumulate(&v->gyro_sum, &v->gyro_n, &out->gyro);
-    accumulate(&v->acc_sum, &v->acc_n, &out->acc);
-    if (++v->ahrs_phase < v->settings.ahrs_divider) {
-        return;
+    QzVec3 gyr, acc;
+    if (v->settings.ahrs_divider == 1u) { /* the window is the sample: no sums to pay for */
+        gyr = out->gyro.saturated != 0 ? (QzVec3){NAN, NAN, NAN} : out->gyro.rate;
+        acc = out->acc.saturated != 0 ? (QzVec3){NAN, NAN, NAN} : out->acc.rate;
+    } else {
+        accumulate(&v->gyro_sum, &v->gyro_n, &out->gyro);
+        accumulate(&v->acc_sum, &v->acc_n, &out->acc);
+        if (++v->ahrs_phase < v->settings.ahrs_divider) {
+            return;
+        }
+        v->ahrs_phase = 0u;
+        gyr = window_mean(&v->gyro_sum, &v->gyro_n);
+        acc = window_mean(&v->acc_sum, &v->acc_n);
     }
-    v->ahrs_phase = 0u;
-    QzVec3 gyr = window_mean(&v->gyro_sum, &v->gyro_n);
-    QzVec3 acc = window_mean(&v->acc_sum, &v->acc_n);
     /* Armed, the vehicle is never at rest, however still it hovers: a slow swing on a tether or
      * the stand must not be learned as gyro bias (it was, all the time, in the tethered hover). */
     if (v->armed) {

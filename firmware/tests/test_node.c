@@ -39,13 +39,17 @@ static void heartbeat_at_1_hz_says_type_autopilot_and_armed_bit(void)
     QZ_CHECK((hb.base_mode & MAV_MODE_FLAG_SAFETY_ARMED) && hb.system_status == MAV_STATE_ACTIVE);
 }
 
-/* Stream counts over 2 s of ticks at the given period. */
+/* Stream counts over 2 s of ticks at the given period, from 50 ms on (the streams start 1 ms
+ * apart, so at 0 only the first is due). */
 static void count_streams(uint64_t dt_us, int *attitude, int *sys_status, int *servo)
 {
     bench_init(&b);
     b.dt_us = dt_us;
     *attitude = *sys_status = *servo = 0;
-    while (b.t_us < 2000000u) {
+    while (b.t_us < 50000u) {
+        bench_tick(&b);
+    }
+    while (b.t_us < 2050000u) {
         bench_tick(&b);
         *attitude += bench_count(&b, MAVLINK_MSG_ID_ATTITUDE);
         *sys_status += bench_count(&b, MAVLINK_MSG_ID_SYS_STATUS);
@@ -67,7 +71,9 @@ static void telemetry_rates_follow_tick_time_not_tick_count(void)
 static void attitude_and_imu_telemetry_describe_a_level_vehicle(void)
 {
     bench_init(&b);
+    b.no_dither = true; /* the zero-rate counts exactly (two ticks are not a stuck gyro) */
     bench_tick(&b);
+    bench_tick(&b); /* the streams start 1 ms apart: all are due by the second 10 Hz tick */
     mavlink_attitude_t att;
     mavlink_scaled_imu_t imu;
     mavlink_raw_imu_t raw;

@@ -1,5 +1,5 @@
 /* The node at its default loop rate (1 kHz, issue 7) and at the paper's 10 Hz: which modes fly,
- * and telemetry at the same rates in time whatever the tick rate. */
+ * telemetry at the same rates in time whatever the tick rate, and spread over the ticks. */
 #include "qz_node_test.h"
 
 static Bench b;
@@ -60,8 +60,24 @@ static void the_papers_10_hz_loop_flies_open_loop_and_refuses_stabilized(void)
     QZ_CHECK(attitude >= 9 && attitude <= 11);
 }
 
+static void at_1_khz_no_two_telemetry_streams_share_a_tick(void)
+{
+    /* Streams due together would make one tick carry every message (the worst-case tick cost and
+     * a burst on the radio); staggered, each tick sends at most one. */
+    bench_init_store(&b, NULL);
+    int most = 0, total = 0;
+    for (int k = 0; k < 2000; k++) {
+        bench_tick(&b);
+        most = b.n_frames > most ? b.n_frames : most;
+        total += b.n_frames;
+    }
+    QZ_CHECK(most == 1);
+    QZ_CHECK(total >= 60); /* 2 s of the default rates: ~30 messages a second */
+}
+
 int main(void)
 {
+    QZ_RUN(at_1_khz_no_two_telemetry_streams_share_a_tick);
     QZ_RUN(the_default_loop_is_1_khz_and_flies_stabilized);
     QZ_RUN(the_papers_10_hz_loop_flies_open_loop_and_refuses_stabilized);
     QZ_TEST_EXIT();

@@ -146,7 +146,8 @@ __attribute__((noinline)) static double fly_window(const Ground *g, uint64_t *t,
     return total / WINDOW;
 }
 
-/* The worst tick: every stream due (a 1 s boundary) and a MANUAL_CONTROL received. */
+/* A 1 s boundary (once every stream fell due there together; they are staggered by 1 ms now)
+ * with a MANUAL_CONTROL received. */
 static double worst_tick(const Ground *g, uint64_t *t, uint32_t *messages, size_t *bytes)
 {
     QzNodeOutputs no;
@@ -232,7 +233,7 @@ int bench_flight(void)
            "MANUAL_CONTROL at 50 Hz and a GCS HEARTBEAT at 1 Hz, %u ticks (issue 7: <= 4000 per tick):\n",
            (unsigned)WINDOW);
     printf("  mean per tick             %7.0f%s\n", tick_mean, flying ? "" : "  (NOT the flight case)");
-    printf("  worst tick                %7.0f  (every stream due + one MANUAL_CONTROL: %u messages, %u bytes)\n",
+    printf("  1 s boundary + rx tick    %7.0f  (one MANUAL_CONTROL in; %u messages, %u bytes out)\n",
            worst, (unsigned)worst_messages, (unsigned)worst_bytes);
     printf("  worst tick in the window  %7.0f\n", worst_seen);
     printf("  qz_step alone             %7.0f  (estimator, supervisor, STABILIZED control, mixer, ESC)\n",
