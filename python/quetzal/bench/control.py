@@ -4,17 +4,20 @@ Every case is one ``qs_run`` of the real vehicle tick at 1 kHz with the paper's 
 ((1.10)-(1.12), as after the rate-table calibration) and the simulator's default sensor noise:
 
 * steps: on the gimbal stand, STABILIZED at a collective of 0.35, a 10 deg roll (then pitch) stick
-  step; metrics from the *true* attitude change relative to the trim just before the step, so an
-  estimator offset is not counted as a control error: rise time 10-90 %, overshoot, 2 % settling
-  (the last time outside +-2 % of the step), steady-state error (mean of the last 0.5 s);
+  step; metrics from the *true* attitude change relative to the trim (its mean over the 0.5 s
+  before the step), so an estimator offset is not counted as a control error: rise time 10-90 %,
+  overshoot, 2 % settling (the last time outside +-2 % of the step), steady-state error (mean of
+  the last 0.5 s), of the ensemble average of SEEDS seeded runs (the standard way to see a step
+  response through noise), with the runs' spread about that average over the last 2 s beside it;
 * impulse: a 0.05 N*m roll torque for 0.1 s while holding level; the time until the attitude is back
   within 2 deg of the trim and stays there;
 * hover: free flight on a 1 m tether (slack in hover), STABILIZED at hover throttle; tilt RMS over
   the last 10 s, with the accelerometer as the firmware assumes it (uncalibrated) and after
   ``quetzal calibrate acc`` on six simulated rest positions (the same simulated sensor).
 Each is run per ESC output (the paper's 50 Hz PWM, 400 Hz PWM, OneShot125 once per tick); figures
-for reading, never asserted. One seeded run per case: the sensor noise alone moves a single run by
-0.1-0.17 deg (docs/control.md), about the 2 % band of a 10 deg step.
+for reading, never asserted. The steps are run with SEEDS noise seeds because the sensor noise alone
+moves a single run by 0.1-0.17 deg (docs/control.md), about the 2 % band of a 10 deg step; the
+impulse and the hover are one seeded run each.
 """
 
 from __future__ import annotations
@@ -32,6 +35,7 @@ ESC_CASES = {"PWM 50 Hz (paper)": {"protocol": "pwm", "rate_hz": 50.0}, "PWM 400
 STEP_DEG = 10.0
 T_ARM, T_THROTTLE, T_STEP, T_END = 7.0, 7.2, 10.0, 13.0
 PAPER_GYRO = {"m": [0.64, 0.63, 0.627], "b": [0.273, -0.090, 9.045]}
+SEEDS = (11, 12, 13, 14, 15)
 
 
 @dataclass(frozen=True)
@@ -42,6 +46,8 @@ class Step:
     overshoot_pct: float
     settle_s: float
     ss_error_deg: float
+    spread_deg: float          # RMS of the runs about their average, last 2 s: the estimator's wander
+    runs: int
 
 
 @dataclass(frozen=True)
@@ -69,13 +75,14 @@ class ControlBench:
     targets: dict
 
 
-def _scenario(esc: dict, script: list, mount: dict, duration_s: float, throttle: float = 0.35, acc: dict | None = None):
+def _scenario(esc: dict, script: list, mount: dict, duration_s: float, throttle: float = 0.35, acc: dict | None = None,
+              seed: int = 11):
     from quetzal.sim.scenario import parse_scenario
 
     base = [{"t_s": 0.5, "cmd": "mode", "mode": "stabilized"}, {"t_s": T_ARM, "cmd": "arm"},
             {"t_s": T_THROTTLE, "cmd": "throttle", "value": throttle}]
     return parse_scenario({
-        "scenario": {"name": "bench-control", "duration_s": duration_s, "seed": 11, "log_rate_hz": 1000.0},
+        "scenario": {"name": "bench-control", "duration_s": duration_s, "seed": seed, "log_rate_hz": 1000.0},
         "airframe": {"esc_start_duty_pct": 5.2, "esc_full_duty_pct": 7.6},
         "mount": mount,
         "firmware": {"rate_hz": 1000.0, "esc": {**esc, "min_duty_pct": [5.4] * 4, "max_duty_pct": [7.6] * 4},
@@ -91,10 +98,20 @@ def _roll_pitch_deg(q: np.ndarray) -> np.ndarray:
     return np.degrees(np.stack([roll, pitch], axis=1))
 
 
+def _response(t: np.ndarray, y: np.ndarray, t_step: float, size: float) -> tuple[np.ndarray, np.ndarray]:
+    """(time since the step, y's change from its trim as a fraction of the step); the trim is y's mean over
+    the 0.5 s before t_step (one sample's noise would move the 2 % band)."""
+    before, after = (t >= t_step - 0.5) & (t < t_step), t >= t_step
+    trim = float(np.mean(y[before])) if np.any(before) else float(y[after][0])
+    return t[after] - t_step, (y[after] - trim) / size
+
+
 def step_metrics(t: np.ndarray, y: np.ndarray, t_step: float, size: float) -> tuple[float, float, float, float]:
-    """(rise 10-90 % s, overshoot %, 2 % settling s, steady-state error) of y's change from its value at t_step."""
-    after = t >= t_step
-    tt, dy = t[after] - t_step, (y[after] - y[after][0]) / size
+    """(rise 10-90 % s, overshoot %, 2 % settling s, steady-state error) of y's step response."""
+    return _metrics(*_response(t, y, t_step, size), size)
+
+
+def _metrics(tt: np.ndarray, dy: np.ndarray, size: float) -> tuple[float, float, float, float]:
     rise = tt[np.argmax(dy >= 0.9)] - tt[np.argmax(dy >= 0.1)] if np.any(dy >= 0.9) else float("inf")
     overshoot = max(0.0, float(dy.max()) - 1.0) * 100.0
     outside = np.nonzero(np.abs(dy - 1.0) > 0.02)[0]
@@ -109,10 +126,19 @@ def steps(esc_name: str, esc: dict) -> list[Step]:
 
     out = []
     for axis, stick in (("roll", [STEP_DEG / 30.0, 0.0, 0.0]), ("pitch", [0.0, STEP_DEG / 30.0, 0.0])):
-        log = sim.run(_scenario(esc, [{"t_s": T_STEP, "cmd": "sticks", "value": stick}],
-                                {"kind": "gimbal", "roll_limit_deg": 30.0, "pitch_limit_deg": 30.0}, T_END))
-        y = _roll_pitch_deg(np.asarray(log.q))[:, 0 if axis == "roll" else 1]
-        out.append(Step(esc_name, axis, *step_metrics(np.asarray(log.t), y, T_STEP, STEP_DEG)))
+        runs = []
+        for seed in SEEDS:  # the same script and tick times: the runs share one time base
+            log = sim.run(_scenario(esc, [{"t_s": T_STEP, "cmd": "sticks", "value": stick}],
+                                    {"kind": "gimbal", "roll_limit_deg": 30.0, "pitch_limit_deg": 30.0}, T_END,
+                                    seed=seed))
+            y = _roll_pitch_deg(np.asarray(log.q))[:, 0 if axis == "roll" else 1]
+            tt, dy = _response(np.asarray(log.t), y, T_STEP, STEP_DEG)
+            runs.append(dy)
+        dys = np.asarray(runs)
+        mean = dys.mean(axis=0)
+        late = tt >= tt[-1] - 2.0
+        spread = float(np.sqrt(np.mean((dys[:, late] - mean[late]) ** 2)) * STEP_DEG)
+        out.append(Step(esc_name, axis, *_metrics(tt, mean, STEP_DEG), spread, len(SEEDS)))
     return out
 
 
@@ -181,13 +207,15 @@ def run() -> ControlBench:
 
 def format_result(r: ControlBench, text_table) -> str:
     T = r.targets
+    runs = r.steps[0].runs if r.steps else 0
     out = ["quetzal bench control: lockstep, gimbal stand, STABILIZED, 1 kHz firmware, 10 deg stick steps "
-           "(true attitude change from trim)",
-           text_table(["ESC output", "axis", "rise s", "overshoot %", "2 % settle s", "ss error deg"],
+           f"(true attitude change from trim; the average response of {runs} seeded runs, and the runs' spread about "
+           "it over the last 2 s)",
+           text_table(["ESC output", "axis", "rise s", "overshoot %", "2 % settle s", "ss error deg", "runs' spread deg"],
                       [[s.esc, s.axis, f"{s.rise_s:.3f}", f"{s.overshoot_pct:.1f}", f"{s.settle_s:.3f}",
-                        f"{s.ss_error_deg:.3f}"] for s in r.steps]
+                        f"{s.ss_error_deg:.3f}", f"{s.spread_deg:.3f}"] for s in r.steps]
                       + [["target", "", f"<= {T['rise_s']}", f"<= {T['overshoot_pct']}", f"<= {T['settle_s']}",
-                          f"<= {T['ss_error_deg']}"]]),
+                          f"<= {T['ss_error_deg']}", ""]]),
            "", "0.05 N*m roll torque for 0.1 s while holding level: back within 2 deg",
            text_table(["ESC output", "peak deg", "recovered after s"],
                       [[i.esc, f"{i.peak_deg:.2f}", f"{i.recover_s:.3f}"] for i in r.impulses]
