@@ -73,3 +73,39 @@ def test_a_stabilized_roll_step_is_fast_and_reaches_the_setpoint(protocol, rate_
     # averages 12 runs for it).
     assert rise < 0.12 and overshoot < 8.0 and ss_error < 0.25
     assert log.armed[-1] == 1 and np.all(np.isfinite(log.q_est))
+
+
+def test_a_gyro_failsafe_stops_the_motors_within_an_esc_period_and_is_in_the_log():
+    # A railed gyro axis while flying STABILIZED: the gyro failsafe (FS_GYRO, after gyro_fault_s)
+    # disarms, and the 50 Hz ESCs latch the stop pulse at their next 20 ms frame. A 10 Hz log
+    # still holds the one-tick events.
+    fault = {"t_s": 10.0, "cmd": "sensor_fault", "sensor": "gyro", "axis": "x", "fault": "rail_high",
+             "duration_s": 2.0}
+    runs = {}
+    for log_rate in (1000.0, 10.0):
+        sc = sim.parse_scenario({
+            "scenario": {"name": "gyro-fault", "duration_s": 12.0, "seed": 4, "log_rate_hz": log_rate},
+            "airframe": {"esc_start_duty_pct": 5.2, "esc_full_duty_pct": 7.6},
+            "mount": {"kind": "gimbal"},
+            "firmware": {"rate_hz": 1000.0, "esc": {"min_duty_pct": [5.4] * 4, "max_duty_pct": [7.6] * 4},
+                         "gyro": PAPER_GYRO},
+            "script": [{"t_s": 0.5, "cmd": "mode", "mode": "stabilized"}, {"t_s": 7.0, "cmd": "arm"},
+                       {"t_s": 7.5, "cmd": "throttle", "value": 0.31}, fault]})
+        runs[log_rate] = sim.run(sc)
+    fast, slow = runs[1000.0], runs[10.0]
+    gyro_fault_s = lib.qz_supervisor_default_settings().gyro_fault_s
+    acted = np.nonzero(fast.sup_events & lib.QZ_SUP_EVENT_FAILSAFE)[0]
+    assert len(acted) == 1 and fast.failsafe[acted[0]] == lib.QZ_FS_GYRO
+    t_act = fast.t[acted[0]]
+    assert 10.0 + gyro_fault_s - 0.002 <= t_act <= 10.0 + gyro_fault_s + 0.002
+    assert fast.armed[acted[0] - 1] == 1 and fast.armed[acted[0]] == 0
+    assert fast.flight_mode[acted[0] - 1] == lib.QZ_FLIGHT_STABILIZED
+    assert fast.flight_mode[acted[0]] == lib.QZ_FLIGHT_OPEN_LOOP
+    stopped = np.all(fast.esc_duty <= 5.0 + 1e-9, axis=1)  # every ESC on the 5 % stop pulse
+    first_stop = np.argmax(stopped & (fast.t >= t_act))
+    assert fast.t[first_stop] - t_act <= 0.020 + 1e-9  # one 50 Hz frame
+    assert np.all(stopped[first_stop:])
+    # The 10 Hz log: one row carries the failsafe, and says which.
+    rows = np.nonzero(slow.sup_events & lib.QZ_SUP_EVENT_FAILSAFE)[0]
+    assert len(rows) == 1 and slow.failsafe[rows[0]] == lib.QZ_FS_GYRO
+    assert np.count_nonzero(slow.sup_events & lib.QZ_SUP_EVENT_ARMED) == 1

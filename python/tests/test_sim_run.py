@@ -150,3 +150,20 @@ def test_a_timed_motor_efficiency_returns_to_the_value_before_it():
     eff = [(t, index, value[0]) for t, kind, index, value, _ in rows if kind == lib.QS_CMD_MOTOR_EFFICIENCY]
     assert eff == [(1.0, 1, 0.2), (3.0, 1, pytest.approx(0.9))]
     assert [r[1] for r in rows if r[0] == 3.0] == [lib.QS_CMD_MOTOR_EFFICIENCY, lib.QS_CMD_THROTTLE]
+
+
+def test_a_version_1_log_loads_with_empty_supervisor_fields(tmp_path):
+    # Version 1 logs predate the supervisor's fields: they load as "nothing happened, OPEN_LOOP".
+    log = sim.run(table_scenario())
+    path = log.save(tmp_path / "new.npz")
+    with np.load(path) as data:
+        old = {k: data[k] for k in data.files if k not in ("sup_events", "failsafe", "refused_check", "flight_mode")}
+    old["format_version"] = np.array(1)
+    np.savez(tmp_path / "v1.npz", **old)
+    back = sim.Log.load(tmp_path / "v1.npz")
+    assert np.array_equal(back.q, log.q) and np.array_equal(back.fw_flags, log.fw_flags)
+    assert np.all(back.sup_events == 0) and np.all(back.failsafe == -1) and np.all(back.flight_mode == 0)
+    del old["t"]
+    np.savez(tmp_path / "broken.npz", **old)
+    with pytest.raises(ValueError, match="not a quetzal sim log"):
+        sim.Log.load(tmp_path / "broken.npz")

@@ -49,8 +49,24 @@ static int check(const QsScenario *sc, const QsLog *log, char *err, size_t err_l
     return 0;
 }
 
+/* The supervisor's and the vehicle's events since the previous log row. */
+typedef struct {
+    uint32_t flags, events;
+    int8_t failsafe, refused_check;
+} Events;
+
+static void collect(Events *e, const QzVehicleOutputs *fw)
+{
+    e->flags |= fw->flags;
+    e->events |= fw->supervisor.events;
+    e->failsafe = fw->supervisor.failsafe >= 0 ? fw->supervisor.failsafe : e->failsafe;
+    e->refused_check = fw->supervisor.refused_check >= 0 ? fw->supervisor.refused_check : e->refused_check;
+}
+
+static const Events kNoEvents = {0u, 0u, -1, -1};
+
 static void record(QsLog *log, size_t row, double t, const QsPlant *p, const QsImuSample *imu,
-                   const QzVehicleOutputs *fw)
+                   const QzVehicleOutputs *fw, const Events *ev)
 {
     const QsPlantState *s = &p->s;
     if (log->t) log->t[row] = t;
@@ -84,7 +100,11 @@ static void record(QsLog *log, size_t row, double t, const QsPlant *p, const QsI
     if (log->table_rate) log->table_rate[row] = s->table_rate_rad_s;
     if (log->table_setpoint) log->table_setpoint[row] = s->table_setpoint_rad_s;
     if (log->armed) log->armed[row] = fw->armed ? 1u : 0u;
-    if (log->fw_flags) log->fw_flags[row] = fw->flags;
+    if (log->fw_flags) log->fw_flags[row] = ev->flags;
+    if (log->sup_events) log->sup_events[row] = ev->events;
+    if (log->failsafe) log->failsafe[row] = ev->failsafe;
+    if (log->refused_check) log->refused_check[row] = ev->refused_check;
+    if (log->flight_mode) log->flight_mode[row] = fw->mode;
 }
 
 int qs_run(QsScenario *sc, QsLog *log, char *err, size_t err_len)
@@ -110,6 +130,7 @@ int qs_run(QsScenario *sc, QsLog *log, char *err, size_t err_len)
     QsScript st;
     qs_script_start(&st);
     size_t row = 0, until_log = 0;
+    Events ev = kNoEvents;
     const double t0 = sc->plant.s.time_s;
     for (size_t k = 0; k <= ticks; k++) {
         double t = (double)k * dt; /* from the tick count: no drift from summing dt */
@@ -140,8 +161,10 @@ int qs_run(QsScenario *sc, QsLog *log, char *err, size_t err_len)
         qs_esc_pulse_duty(&fw.settings.esc, &out.esc, duty);
         qs_plant_set_duty(&sc->plant, duty);
 
+        collect(&ev, &out);
         if (until_log == 0) { /* k % every == 0, without a division per tick */
-            record(log, row++, t0 + t, &sc->plant, &sample, &out);
+            record(log, row++, t0 + t, &sc->plant, &sample, &out, &ev);
+            ev = kNoEvents;
             until_log = every;
         }
         until_log--;

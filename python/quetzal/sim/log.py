@@ -16,7 +16,9 @@ import numpy as np
 
 __all__ = ["Log", "FIELDS", "Field", "FLAG_NAMES", "true_attitude", "attitude_error", "quat_mul"]
 
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2  # 2 added the supervisor's fields (sup_events, failsafe, refused_check, flight_mode)
+# What a version-1 log reads as for the fields it lacks: nothing happened, OPEN_LOOP.
+_V1_DEFAULTS = {"sup_events": 0, "failsafe": -1, "refused_check": -1, "flight_mode": 0}
 
 
 @dataclass(frozen=True)
@@ -47,7 +49,11 @@ FIELDS = (
     Field("table_rate", "f8", (), "rad/s", "rate-table platform rate (0 on other mounts)"),
     Field("table_setpoint", "f8", (), "rad/s", "rate-table set-point from the profile"),
     Field("armed", "u1", (), "1", "firmware armed flag, 0 or 1"),
-    Field("fw_flags", "u4", (), "bits", "QzVehicleFlags of the tick (FLAG_NAMES)"),
+    Field("fw_flags", "u4", (), "bits", "QzVehicleFlags of the ticks since the previous row, OR-ed (FLAG_NAMES)"),
+    Field("sup_events", "u4", (), "bits", "QzSupervisorEvent bits of the ticks since the previous row, OR-ed"),
+    Field("failsafe", "i1", (), "1", "the last QzFailsafe that acted since the previous row (-1: none)"),
+    Field("refused_check", "i1", (), "1", "the last QzArmCheck that refused an arm since the previous row (-1: none)"),
+    Field("flight_mode", "u1", (), "1", "the QzFlightMode the tick flew (OPEN_LOOP when disarmed or refused)"),
 )
 ARRAYS = tuple(f.name for f in FIELDS)
 # QzVehicleFlags, bit i -> name (firmware/include/quetzal/qz_vehicle.h; the tests compare).
@@ -86,6 +92,10 @@ class Log:
     table_setpoint: np.ndarray
     armed: np.ndarray
     fw_flags: np.ndarray
+    sup_events: np.ndarray
+    failsafe: np.ndarray
+    refused_check: np.ndarray
+    flight_mode: np.ndarray
 
     def __post_init__(self):
         n = len(self.t)
@@ -116,10 +126,14 @@ class Log:
         """Reads a file written by :meth:`save`; ValueError (one line) if it is not one."""
         try:
             with np.load(Path(path), allow_pickle=False) as data:
-                missing = [k for k in (*ARRAYS, "scenario_name", "scenario_toml", "mount", "wall_s") if k not in data]
+                v1 = "format_version" in data and int(data["format_version"]) == 1
+                optional = _V1_DEFAULTS if v1 else {}
+                missing = [k for k in (*ARRAYS, "scenario_name", "scenario_toml", "mount", "wall_s")
+                           if k not in data and k not in optional]
                 if missing:
                     raise ValueError(f"{path}: not a quetzal sim log (no {', '.join(missing)})")
-                arrays = {name: data[name] for name in ARRAYS}
+                n = len(data["t"])
+                arrays = {name: data[name] if name in data else np.full(n, optional[name]) for name in ARRAYS}
                 meta = (str(data["scenario_name"]), str(data["mount"]), str(data["scenario_toml"]),
                         float(data["wall_s"]))
         except (OSError, EOFError) as exc:

@@ -16,7 +16,7 @@ from quetzal.sim.schema import ScenarioError
 
 __all__ = ["run", "summarize", "Summary", "gyro_rates"]
 
-_CTYPES = {"f8": "double *", "u1": "uint8_t *", "u2": "uint16_t *", "u4": "uint32_t *"}
+_CTYPES = {"f8": "double *", "u1": "uint8_t *", "u2": "uint16_t *", "u4": "uint32_t *", "i1": "int8_t *"}
 _DERIVED = ("gyro_rate",)  # computed here, not by qs_run
 
 

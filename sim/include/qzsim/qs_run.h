@@ -86,7 +86,13 @@ typedef struct {
     double *table_rate; /* (N)    rad/s, rate-table set-ups */
     double *table_setpoint; /* (N) rad/s */
     uint8_t *armed;     /* (N)    firmware armed flag */
-    uint32_t *fw_flags; /* (N)    QzVehicleFlags of the tick */
+    /* What happened since the previous row, so no one-tick event is lost when a row stands for
+     * several ticks (log_rate_hz below the firmware rate): */
+    uint32_t *fw_flags; /* (N)    QzVehicleFlags of those ticks, OR-ed */
+    uint32_t *sup_events; /* (N)  QzSupervisorEvent bits of those ticks, OR-ed */
+    int8_t *failsafe;   /* (N)    the last QzFailsafe that acted in them, -1: none */
+    int8_t *refused_check; /* (N) the last QzArmCheck that refused an arm in them, -1: none */
+    uint8_t *flight_mode; /* (N)  the QzFlightMode this tick flew */
 } QsLog;
 
 /* Rows a log needs for a scenario. */
