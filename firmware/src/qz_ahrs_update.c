@@ -8,6 +8,16 @@
  * factors computed beside the products they scale, 1/|y| is tracked by a Newton step, and the
  * inclination correction uses its small-angle form. qz_math stays the reference in the tests.
  */
+/* gcc's SLP vectorizer (on from -O2 in gcc 12) packs pairs of the state's x/y/z lanes, and not
+ * the same pairs everywhere: a (y, z) load then straddles the (x, y) and (z, w) stores of the
+ * sample before, and each such load waits for a failed store-to-load forwarding on the path
+ * carried from sample to sample. Without it the host batch call takes 0.78x the time (gcc 12,
+ * x86-64, -O3; the results are bit-identical). Only this file: the paper's RK4 gains from SLP.
+ * Cortex-M4F has no float SIMD, and other compilers do not read this pragma. */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#pragma GCC optimize("no-tree-slp-vectorize")
+#endif
+
 #include "quetzal/qz_ahrs.h"
 
 #include "quetzal/qz_euler.h"

@@ -132,8 +132,9 @@ ffibuilder.set_source(
     # Headers are listed so that a change to one alone still triggers a rebuild (sim/src has private ones).
     depends=sorted(_build_path(p) for p in (*HEADER_DIR.glob("*.h"), *SIM_HEADER_DIR.glob("*.h"),
                                             *(SIM / "src").glob("*.h"), *(FIRMWARE / "src").glob("*.h"))),
-    # The sim is double precision; -std=c11 also keeps gcc from fusing multiply-adds.
-    extra_compile_args=["-std=c11", "-O2", "-fno-math-errno"],
+    # The sim is double precision; -std=c11 also keeps gcc from fusing multiply-adds. -O3 rather
+    # than -O2: the batch estimator runs in 0.91x the time, the paper's RK4 in 0.94x.
+    extra_compile_args=["-std=c11", "-O3", "-fno-math-errno"],
     libraries=["m"],
 )
 
