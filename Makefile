@@ -26,16 +26,31 @@ demo: deps venv
 	done
 	$(MAKE) --no-print-directory calibrated-demo
 
-# Calibrate, then verify: the rate-table run about x -> the paper's fit -> firmware parameters ->
-# the paper's verification run (also about x, so x is the axis that matters; y and z keep the
-# nominal scale and only their rest bias is calibrated), and last the paper's stand test flown
-# closed loop in STABILIZED with that calibration (docs/modes.md).
-CAL_OUT := out/calibrated
+# Calibrate the whole IMU, then verify: the paper's rate-table run (scenarios/paper-rate-table.toml,
+# 10 Hz, 0-50 deg/s in 5 deg/s steps) about x, y and z -> the paper's fit of each axis; six 10 s
+# rest positions (x, -x, y, -y, z, -z up) on the same table, logged at the 1 kHz of the flight
+# firmware so that the sensor noise dithers the 10-bit ADC -> the six-position accelerometer fit;
+# both -> firmware parameters -> the paper's verification run (Figs 11-12), and last the paper's
+# stand test flown closed loop in STABILIZED with that calibration (docs/modes.md). The variants
+# are --set overrides of the one documented scenario, not copies of it.
+CAL_OUT  := out/calibrated
+ACC_UP   := +x -x +y -y +z -z
+ACC_REST := --set 'mount.profile=[{t_s = 0.0, rate_dps = 0.0}]' --set scenario.duration_s=10 \
+            --set firmware.rate_hz=1000 --set scenario.log_rate_hz=100
 calibrated-demo: venv
-	$(VENV)/bin/quetzal sim scenarios/paper-rate-table.toml --out $(CAL_OUT)/rate-table --no-plots
-	$(VENV)/bin/quetzal calibrate gyro $(CAL_OUT)/rate-table/log.npz --model paper \
-	    --out $(CAL_OUT)/gyro.json --plot $(CAL_OUT)/gyro.png --force
-	$(VENV)/bin/quetzal params $(CAL_OUT)/gyro.json --out $(CAL_OUT)/params.json --force
+	for a in x y z; do \
+	    $(VENV)/bin/quetzal sim scenarios/paper-rate-table.toml --set mount.table_axis_body=$$a \
+	        --out $(CAL_OUT)/rate-table-$$a --no-plots > /dev/null || exit 1; \
+	done
+	for a in $(ACC_UP); do \
+	    $(VENV)/bin/quetzal sim scenarios/paper-rate-table.toml --set mount.table_axis_body=$${a#+} $(ACC_REST) \
+	        --out $(CAL_OUT)/acc-rest$$a --no-plots > /dev/null || exit 1; \
+	done
+	$(VENV)/bin/quetzal calibrate gyro $(CAL_OUT)/rate-table-x/log.npz $(CAL_OUT)/rate-table-y/log.npz \
+	    $(CAL_OUT)/rate-table-z/log.npz --model paper --out $(CAL_OUT)/gyro.json --plot $(CAL_OUT)/gyro.png --force
+	$(VENV)/bin/quetzal calibrate acc $(foreach a,$(ACC_UP),$(CAL_OUT)/acc-rest$(a)/log.npz) \
+	    --model full --out $(CAL_OUT)/acc.json --plot $(CAL_OUT)/acc.png --force
+	$(VENV)/bin/quetzal params $(CAL_OUT)/gyro.json --acc $(CAL_OUT)/acc.json --out $(CAL_OUT)/params.json --force
 	$(VENV)/bin/quetzal sim scenarios/paper-verification.toml --params $(CAL_OUT)/params.json \
 	    --out $(CAL_OUT)/verification
 	$(VENV)/bin/quetzal sim scenarios/stand-stabilized.toml --params $(CAL_OUT)/params.json \

@@ -266,7 +266,11 @@ def _add_sim(sub) -> None:
     p.add_argument("--no-plots", action="store_true", help="write only log.npz")
     p.add_argument("--seed", type=_count(0, 2**64 - 1), default=None, help="override the scenario's seed")
     p.add_argument("--params", metavar="PARAMS.json",
-                   help="lay a `quetzal params` file's firmware.gyro/esc tables over the scenario's [firmware]")
+                   help="lay a `quetzal params` file's firmware.gyro/esc/acc tables over the scenario's [firmware]")
+    p.add_argument("--set", metavar="KEY=VALUE", action="append", default=[], dest="assignments",
+                   help="change one scenario value (after --params; repeatable): KEY a dotted path as error "
+                        "messages name keys (mount.table_axis_body, script[3].t_s), VALUE a TOML value or a bare "
+                        "word, e.g. --set mount.table_axis_body=y --set scenario.duration_s=10")
     p.set_defaults(run=_run_sim)
 
 
@@ -284,13 +288,10 @@ def _scenario_path(text: str) -> Path:
 def _run_sim(args) -> int:
     from quetzal import sim
 
-    try:
-        if args.params:
-            from quetzal.sim.params_merge import load_scenario_with_params
+    from quetzal.sim.overrides import load_scenario_for_run
 
-            scenario = load_scenario_with_params(_scenario_path(args.scenario), args.params)
-        else:
-            scenario = sim.load_scenario(_scenario_path(args.scenario))
+    try:
+        scenario = load_scenario_for_run(_scenario_path(args.scenario), args.params, tuple(args.assignments))
         if args.seed is not None:
             scenario = dataclasses.replace(scenario, seed=args.seed)
         log = sim.run(scenario)

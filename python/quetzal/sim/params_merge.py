@@ -10,12 +10,11 @@ from __future__ import annotations
 
 import copy
 import json
-import tomllib
 from pathlib import Path
 
-from quetzal.sim.scenario import Scenario, ScenarioError, parse_scenario
+from quetzal.sim.scenario import ScenarioError
 
-__all__ = ["merge_params", "load_scenario_with_params", "read_params"]
+__all__ = ["merge_params", "read_params"]
 
 
 def read_params(path) -> dict:
@@ -48,15 +47,3 @@ def merge_params(data: dict, sections: dict) -> dict:
         firmware[name] = table
     return out
 
-
-def load_scenario_with_params(scenario_path, params_path) -> Scenario:
-    """Reads a scenario file and a parameter file and checks the merged scenario."""
-    path = Path(scenario_path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ScenarioError(str(path), "file", f"cannot read it: {getattr(exc, 'strerror', None) or exc}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(str(path), "TOML", str(exc)) from None
-    merged = merge_params(data, read_params(params_path))
-    return parse_scenario(merged, f"{path} + {params_path}", default_name=path.stem)
