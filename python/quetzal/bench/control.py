@@ -68,25 +68,38 @@ class Hover:
 
 
 @dataclass(frozen=True)
+class Drain:
+    esc: str
+    compensated: bool          # BAT_V_REF on (the default) or 0
+    vbat_start_v: float        # the pack at the start and the end of the hover window
+    vbat_end_v: float
+    thrust_kept: float         # rotor thrust (sum of w^2, F = kF w^2) over the window's last 2 s / first 2 s
+    height_start_m: float      # mean height over the window's first and last 2 s
+    height_end_m: float
+    tilt_rms_deg: float
+
+
+@dataclass(frozen=True)
 class ControlBench:
     steps: tuple
     impulses: tuple
     hovers: tuple
+    drains: tuple
     targets: dict
 
 
 def _scenario(esc: dict, script: list, mount: dict, duration_s: float, throttle: float = 0.35, acc: dict | None = None,
-              seed: int = 11):
+              seed: int = 11, airframe: dict | None = None, firmware: dict | None = None, log_rate_hz: float = 1000.0):
     from quetzal.sim.scenario import parse_scenario
 
     base = [{"t_s": 0.5, "cmd": "mode", "mode": "stabilized"}, {"t_s": T_ARM, "cmd": "arm"},
             {"t_s": T_THROTTLE, "cmd": "throttle", "value": throttle}]
     return parse_scenario({
-        "scenario": {"name": "bench-control", "duration_s": duration_s, "seed": seed, "log_rate_hz": 1000.0},
-        "airframe": {"esc_start_duty_pct": 5.2, "esc_full_duty_pct": 7.6},
+        "scenario": {"name": "bench-control", "duration_s": duration_s, "seed": seed, "log_rate_hz": log_rate_hz},
+        "airframe": {"esc_start_duty_pct": 5.2, "esc_full_duty_pct": 7.6, **(airframe or {})},
         "mount": mount,
         "firmware": {"rate_hz": 1000.0, "esc": {**esc, "min_duty_pct": [5.4] * 4, "max_duty_pct": [7.6] * 4},
-                     "gyro": PAPER_GYRO, **({"acc": acc} if acc else {})},
+                     "gyro": PAPER_GYRO, **({"acc": acc} if acc else {}), **(firmware or {})},
         "script": base + script})
 
 
@@ -193,6 +206,28 @@ def hover(esc_name: str, esc: dict, acc: dict | None = None) -> Hover:
                  float(np.sqrt(np.mean(est[last] ** 2))), float(-np.asarray(log.pos)[last, 2].mean()))
 
 
+# A 50 mAh pack sags from about 12.3 V to 11.1 V in 40 s of hover: the whole drain of a flight,
+# fast. The tether is long enough (3 m) that the vehicle hovers free of it.
+DRAIN_AH, DRAIN_S, DRAIN_WINDOW = (0.05, 40.0, (12.0, 40.0))
+
+
+def drain(esc_name: str, esc: dict, acc: dict | None, compensated: bool) -> Drain:
+    from quetzal import sim
+
+    log = sim.run(_scenario(esc, [], {"kind": "tether", "tether_length_m": 3.0}, DRAIN_S, throttle=0.30, acc=acc,
+                            airframe={"capacity_ah": DRAIN_AH},
+                            firmware=None if compensated else {"battery_ref_v": 0.0}, log_rate_hz=100.0))
+    t, h, v = np.asarray(log.t), -np.asarray(log.pos)[:, 2], np.asarray(log.vbat)
+    w2 = (np.asarray(log.motor_w) ** 2).sum(axis=1)
+    w0, w1 = DRAIN_WINDOW
+    first, last, window = (t >= w0) & (t < w0 + 2), (t >= w1 - 2), (t >= w0)
+    q = np.asarray(log.q)[window]
+    tilt = np.degrees(np.arccos(np.clip(1 - 2 * (q[:, 1] ** 2 + q[:, 2] ** 2), -1.0, 1.0)))
+    return Drain(esc_name, compensated, float(v[first].mean()), float(v[last].mean()),
+                 float(w2[last].mean() / w2[first].mean()), float(h[first].mean()), float(h[last].mean()),
+                 float(np.sqrt(np.mean(tilt ** 2))))
+
+
 def run() -> ControlBench:
     st, im, ho = [], [], []
     for name, esc in ESC_CASES.items():
@@ -202,7 +237,9 @@ def run() -> ControlBench:
     acc = acc_calibration()
     for name, esc in ESC_CASES.items():
         ho.append(hover(f"{name}, acc calibrated", esc, acc))
-    return ControlBench(tuple(st), tuple(im), tuple(ho), TARGETS)
+    name = "PWM 400 Hz"
+    dr = [drain(name, ESC_CASES[name], acc, c) for c in (True, False)]
+    return ControlBench(tuple(st), tuple(im), tuple(ho), tuple(dr), TARGETS)
 
 
 def format_result(r: ControlBench, text_table) -> str:
@@ -225,5 +262,12 @@ def format_result(r: ControlBench, text_table) -> str:
            text_table(["ESC output", "tilt RMS deg", "tilt max deg", "wobble RMS deg", "estimate RMS deg", "height m"],
                       [[h.esc, f"{h.tilt_rms_deg:.2f}", f"{h.tilt_max_deg:.2f}", f"{h.tilt_wobble_deg:.2f}",
                         f"{h.estimate_rms_deg:.2f}", f"{h.height_m:.2f}"]
-                       for h in r.hovers] + [["target", f"<= {T['hover_rms_deg']}", "", "", "", ""]])]
+                       for h in r.hovers] + [["target", f"<= {T['hover_rms_deg']}", "", "", "", ""]]),
+           "", f"hover as a {DRAIN_AH * 1000:.0f} mAh pack drains (STABILIZED at a fixed throttle, 3 m tether, "
+               f"acc calibrated; {DRAIN_WINDOW[0]:.0f}-{DRAIN_WINDOW[1]:.0f} s): BAT_V_REF sag compensation on and off",
+           text_table(["ESC output", "compensation", "pack V start", "pack V end", "thrust kept %", "height start m",
+                       "height end m", "tilt RMS deg"],
+                      [[d.esc, "on" if d.compensated else "off", f"{d.vbat_start_v:.2f}", f"{d.vbat_end_v:.2f}",
+                        f"{100 * d.thrust_kept:.1f}", f"{d.height_start_m:.2f}", f"{d.height_end_m:.2f}",
+                        f"{d.tilt_rms_deg:.2f}"] for d in r.drains])]
     return "\n".join(out)
