@@ -52,6 +52,7 @@ static int load_params(void *ctx, float *values, size_t n)
 static QzNode node;
 static uint8_t tx[QZ_NODE_TX_MIN_CAPACITY];
 static uint32_t seed = 12345u;
+static uint64_t tpm = 1u; /* loop ticks per millisecond: 1 at 1 kHz, 8 at 8 kHz */
 
 /* A level vehicle at rest with one count of noise per axis (a stuck gyro would be a fault). */
 static void imu_at_rest(QzNodeInputs *ni)
@@ -68,7 +69,7 @@ static void imu_at_rest(QzNodeInputs *ni)
 
 static QzNodeInputs inputs(uint64_t tick, const Frame *rx)
 {
-    QzNodeInputs ni = {.time_us = 1000u * tick, .battery_v = 11.1f, .battery_a = 1.0f,
+    QzNodeInputs ni = {.time_us = 1000u * tick / tpm, .battery_v = 11.1f, .battery_a = 1.0f,
                        .rx = rx != NULL ? rx->b : NULL, .rx_len = rx != NULL ? rx->len : 0u,
                        .tx = tx, .tx_capacity = sizeof tx};
     imu_at_rest(&ni);
@@ -98,14 +99,16 @@ typedef struct {
 static bool warm_up(const Ground *g, uint64_t *t)
 {
     QzNodeOutputs no;
-    for (; *t <= WARMUP; (*t)++) {
-        uint64_t i = *t;
-        const Frame *rx = i % 1000u == 500u     ? &g->hb
-                          : i == 10u            ? &g->calibrate
-                          : i == 10000u         ? &g->stabilized
-                          : i == 10001u         ? &g->arm
-                          : i % 20u == MC_PHASE ? (i < 10100u ? &g->stick_low : &g->stick)
-                                                : NULL;
+    for (; *t <= WARMUP * tpm; (*t)++) {
+        uint64_t i = *t, ms = i / tpm;
+        const bool on_ms = i % tpm == 0u; /* the ground's frames arrive on millisecond ticks */
+        const Frame *rx = !on_ms                  ? NULL
+                          : ms % 1000u == 500u    ? &g->hb
+                          : ms == 10u             ? &g->calibrate
+                          : ms == 10000u          ? &g->stabilized
+                          : ms == 10001u          ? &g->arm
+                          : ms % 20u == MC_PHASE  ? (ms < 10100u ? &g->stick_low : &g->stick)
+                                                  : NULL;
         QzNodeInputs ni = inputs(i, rx);
         qz_node_step(&node, &ni, &no);
     }
@@ -126,8 +129,12 @@ __attribute__((noinline)) static double fly_window(const Ground *g, uint64_t *t,
     double total = 0.0;
     QzNodeOutputs no;
     QzLinkStats s0, s1;
-    for (uint64_t end = *t + WINDOW; *t < end; (*t)++) {
-        const Frame *rx = *t % 1000u == 500u ? &g->hb : *t % 20u == MC_PHASE ? &g->stick : NULL;
+    for (uint64_t end = *t + WINDOW * tpm; *t < end; (*t)++) {
+        const uint64_t ms = *t / tpm;
+        const Frame *rx = *t % tpm != 0u      ? NULL
+                          : ms % 1000u == 500u ? &g->hb
+                          : ms % 20u == MC_PHASE ? &g->stick
+                                                 : NULL;
         QzNodeInputs ni = inputs(*t, rx);
         qz_node_link_stats(&node, &s0);
         uint32_t c0 = bench_now();
@@ -143,7 +150,7 @@ __attribute__((noinline)) static double fly_window(const Ground *g, uint64_t *t,
         total += d;
         *worst_seen = d > *worst_seen ? d : *worst_seen;
     }
-    return total / WINDOW;
+    return total / (double)(WINDOW * tpm);
 }
 
 /* A 1 s boundary (once every stream fell due there together; they are staggered by 1 ms now)
@@ -194,29 +201,64 @@ static double vehicle_alone(uint64_t *t)
     return insn_sum / N;
 }
 
-int bench_flight(void)
+/* A fresh node at rate_hz with both dividers, and the ground's frames packed once. */
+static bool node_at(float rate_hz, float divider, Ground *g)
 {
     static QzParams params;
     qz_params_defaults(&params);
-    int imu_rate = qz_params_find("IMU_RATE");
-    if (imu_rate < 0 || qz_params_set(&params, (size_t)imu_rate, 1000.0f) != QZ_OK) {
-        printf("bench_m4: no IMU_RATE parameter to set to 1000 Hz\n");
-        return 1;
+    const char *names[3] = {"IMU_RATE", "EST_RATE_DIV", "CTL_RATE_DIV"};
+    const float values[3] = {rate_hz, divider, divider};
+    for (int i = 0; i < 3; i++) {
+        int k = qz_params_find(names[i]);
+        if (k < 0 || qz_params_set(&params, (size_t)k, values[i]) != QZ_OK) {
+            printf("bench_m4: cannot set %s to %g\n", names[i], (double)values[i]);
+            return false;
+        }
     }
     QzParamStore store = {&params, load_params, NULL};
     qz_node_init(&node, &store, 1);
+    tpm = (uint64_t)(rate_hz / 1000.0f + 0.5f);
     mavlink_status_t gcs = {0};
     mavlink_message_t m;
     mavlink_msg_heartbeat_pack_status(255, 190, &gcs, &m, MAV_TYPE_GCS, MAV_AUTOPILOT_INVALID, 0, 0,
                                       MAV_STATE_ACTIVE);
+    g->hb = frame_of(&m);
+    g->calibrate = command(&gcs, MAV_CMD_PREFLIGHT_CALIBRATION, 1.0f, 0.0f);
+    g->stabilized = command(&gcs, MAV_CMD_DO_SET_MODE, (float)MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+                            (float)QZ_FLIGHT_STABILIZED);
+    g->arm = command(&gcs, MAV_CMD_COMPONENT_ARM_DISARM, 1.0f, 0.0f);
+    g->stick_low = manual_control(&gcs, 0);
+    g->stick = manual_control(&gcs, 400);
+    return true;
+}
+
+/* Betaflight's reference point: an 8 kHz loop, here with the estimator and the controller at
+ * 1 kHz (EST_RATE_DIV = CTL_RATE_DIV = 8); the share of a 168 MHz Cortex-M4 counts one cycle per
+ * instruction (loads, branches and VDIV take more, so it is a lower bound). */
+static void bench_8khz(void)
+{
     Ground g;
-    g.hb = frame_of(&m);
-    g.calibrate = command(&gcs, MAV_CMD_PREFLIGHT_CALIBRATION, 1.0f, 0.0f);
-    g.stabilized = command(&gcs, MAV_CMD_DO_SET_MODE, (float)MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
-                           (float)QZ_FLIGHT_STABILIZED);
-    g.arm = command(&gcs, MAV_CMD_COMPONENT_ARM_DISARM, 1.0f, 0.0f);
-    g.stick_low = manual_control(&gcs, 0);
-    g.stick = manual_control(&gcs, 400);
+    if (!node_at(8000.0f, 8.0f, &g)) {
+        return;
+    }
+    uint64_t t = 1u;
+    bool flying = warm_up(&g, &t);
+    TickClass cls[CLASSES] = {{0}};
+    double worst_seen = 0.0;
+    double tick_mean = fly_window(&g, &t, cls, &worst_seen);
+    printf("the same at 8 kHz with the estimator and controller every 8th tick (IMU_RATE 8000,\n"
+           "EST_RATE_DIV 8, CTL_RATE_DIV 8), %u ticks:\n", (unsigned)(WINDOW * tpm));
+    printf("  mean per tick             %7.0f%s  (%.1f %% of a 168 MHz Cortex-M4 at 1 instruction a cycle)\n",
+           tick_mean, flying ? "" : "  (NOT the flight case)", tick_mean * 8000.0 / 168e6 * 100.0);
+    printf("  worst tick in the window  %7.0f\n", worst_seen);
+}
+
+int bench_flight(void)
+{
+    Ground g;
+    if (!node_at(1000.0f, 1.0f, &g)) {
+        return 1;
+    }
 
     uint64_t t = 1u;
     bool flying = warm_up(&g, &t);
@@ -248,6 +290,7 @@ int bench_flight(void)
         printf("  rx + telemetry tick       %7.0f  (%u ticks)\n", mean(&cls[RX_TELEMETRY]),
                (unsigned)cls[RX_TELEMETRY].ticks);
     }
+    bench_8khz();
     return 0;
 }
 
