@@ -486,14 +486,17 @@ def _run_bench_attitude(args) -> int:
 def _add_bench_calib(sub) -> None:
     p = sub.add_parser(
         "calib", help="the gyro calibration's accuracy on simulated rate-table runs, next to imucal",
-        description="Simulates --seeds x six rate-table runs (table axis x, -x, y, -y, z, -z; 0, 20, 50, 100, 0 "
-                    "deg/s for 30 s apiece; 10-bit ADC, default noise, 400 Hz) of a gyro with known scale, bias "
+        description="Simulates --seeds x six rate-table runs (mounting x, -x, y, -y, z, -z; the --protocol's "
+                    "plateaus for 30 s apiece; 10-bit ADC, default noise, 400 Hz) of a gyro with known scale, bias "
                     "and misalignment, fits Quetzal's full model and imucal's TurntableCalibration to the same "
                     "samples, and reports the calibrated output's scale (%%), bias (deg/s) and misalignment (mrad) "
                     "errors against issue 5's targets; once with the default noise, once without the bias "
                     "random walk. Without imucal installed its rows are skipped with a note.")
     p.add_argument("--json", metavar="FILE", help="also write the results as JSON to FILE ('-' for stdout only)")
     p.add_argument("--seeds", type=_count(1, 100), default=8, help="seeds per configuration (default: %(default)s)")
+    p.add_argument("--protocol", choices=("recommended", "legacy"), default="recommended",
+                   help="recommended: 0, +-150, +-300, +-600 deg/s with rest between (docs/calibration.md); legacy: "
+                        "the paper-like 0, 20, 50, 100, 0 deg/s (default: %(default)s)")
     p.set_defaults(run=_run_bench_calib)
 
 
@@ -503,7 +506,7 @@ def _run_bench_calib(args) -> int:
 
     _check_writable(args.json)
     try:
-        result = calib.run(seeds=args.seeds)
+        result = calib.run(seeds=args.seeds, protocol=args.protocol)
     except GyroCalibrationError as exc:  # our own fit failing on the simulated runs is a failure
         print(f"quetzal: error: Quetzal's calibration failed: {exc}", file=sys.stderr)
         return 1

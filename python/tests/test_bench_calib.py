@@ -62,16 +62,22 @@ def test_the_in_memory_record_is_what_read_sim_log_reads(tmp_path):
 
 
 @pytest.mark.skipif(importlib.util.find_spec("imucal") is None, reason="imucal is not installed")
-def test_one_white_noise_seed_lands_near_the_truth_for_both_methods():
-    r = calib.run(seeds=1, configs=("white",))
+@pytest.mark.parametrize("protocol, kept_s, spread_dps, loose", [
+    ("legacy", 29.0, np.sqrt(2 * (20**2 + 50**2 + 100**2)), (0.15, 0.03, 1.5)),
+    ("recommended", 27.7, np.sqrt(4 * (150**2 + 300**2 + 600**2)), (0.02, 0.015, 0.2)),
+])
+def test_one_white_noise_seed_lands_near_the_truth_for_both_methods(protocol, kept_s, spread_dps, loose):
+    r = calib.run(seeds=1, configs=("white",), protocol=protocol)
+    # The white-noise floor of docs/benchmarks.md, which the fit's own standard errors must predict: 0.684
+    # count per sample (noise and quantisation) over the kept samples of a plateau at 400 Hz, over the rate
+    # spread about each axis (both mountings; legacy turns one way on each), over 0.63 x 0.62 count per deg/s.
+    floor_mrad = 1000 * 0.684 / np.sqrt(kept_s * 400) / spread_dps / (0.63 * 1023 / 3.3 * 0.002)
+    assert r.configs[0].methods["quetzal"].expected["misalignment_mrad"] == pytest.approx(floor_mrad, rel=0.3)
     for name in ("quetzal", "imucal"):
         worst = r.configs[0].methods[name].worst
-        # Loose: a few times the white-noise floor of docs/benchmarks.md. The fit's own standard errors must
-        # predict that floor: 0.684 count per sample (noise and quantisation) over 29 s at 400 Hz, over
-        # sqrt(2 (20^2 + 50^2 + 100^2)) deg/s of rate spread, over 0.63 x 0.62 count per deg/s: 0.10 mrad.
-        if name == "quetzal":
-            assert r.configs[0].methods[name].expected["misalignment_mrad"] == pytest.approx(0.1, rel=0.3)
-        assert worst["scale_pct"] < 0.15 and worst["bias_dps"] < 0.03 and worst["misalignment_mrad"] < 1.5, name
+        # Loose: a few times that floor.
+        got = (worst["scale_pct"], worst["bias_dps"], worst["misalignment_mrad"])
+        assert all(g < limit for g, limit in zip(got, loose)), (name, got)
 
 
 def test_predicted_errors_of_a_diagonal_sensor_are_the_standard_errors_over_the_scales():

@@ -3,20 +3,22 @@
 Issue 5's accuracy targets: on simulated rate-table runs with the paper's 10-bit ADC and the
 simulator's default noise (30 s per plateau, both directions, all three axes) the full model
 must find the gyro's scale within 0.05 %, its bias within 0.01 deg/s and its misalignment within
-0.1 mrad. Every seed simulates six runs, one per table axis ``x, -x, y, -y, z, -z`` (the
-negative axes turn the other way and put gravity on the other side), each ``0, 20, 50, 100,
-0`` deg/s for 30 s apiece. Quetzal's full model (:func:`quetzal.calib.calibrate` on
-:func:`quetzal.calib.read_sim_log` of the saved logs) and imucal's ``TurntableCalibration``
-(Ferraris' method: gyro bias and g-sensitivity from the six rest orientations, scale and
-misalignment from the integrated turning plateaus about +x, +y, +z against the table's angle)
-are fed the same samples.
+0.1 mrad. Every seed simulates six runs, one per mounting ``x, -x, y, -y, z, -z``, each the
+plateau rates of a protocol (:mod:`quetzal.bench.calib_protocol`: ``recommended``, the
+default, or the paper-like ``legacy``) for 30 s apiece. Quetzal's full model
+(:func:`quetzal.calib.calibrate` on what :func:`quetzal.calib.read_sim_log` reads) and imucal's
+``TurntableCalibration`` (Ferraris' method: gyro bias and g-sensitivity from the six rest
+orientations, scale and misalignment from integrated turning about +x, +y, +z against the
+table's angle) are fed the same plateau samples; Ferraris integrates one rotation per axis, so
+it takes the turning plateaus whose rate about the sensor axis is positive (from both mountings
+of that axis) and leaves the negative ones.
 
 Errors are those of the calibrated output. With the sensor ``raw = S omega + b`` (counts; S
 counts per deg/s) and a calibration (S', b'), the output is ``inv(S') (raw - b') = (I + E) omega
 - beta`` with ``E = inv(S') S - I`` and ``beta = inv(S') (b' - b)``: the scale error is diag(E)
 (%), the misalignment error the off-diagonal of E (rad, small angles; shown in mrad) and the
 bias error beta (deg/s of rate). Next to Quetzal's measured RMS the table shows the RMS that its
-fits' own standard errors predict (:func:`predicted_errors`): the floor of this protocol for the
+fits' own standard errors predict (:func:`predicted_errors`): the floor of the protocol for the
 model, which the measured figures should match.
 """
 
@@ -27,23 +29,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-# The simulated gyro, set explicitly so the truth does not lean on C defaults: the paper's
-# scale and bias ((1.10)-(1.12)), a few mrad of cross-axis coupling (misalignment[i][j] is the
-# part of rate j read on axis i), and the paper's chain (docs/sensors.md).
-TRUE_SCALE = (0.64, 0.63, 0.627)
-TRUE_BIAS_DPS = (0.273, -0.090, 9.045)
-TRUE_MISALIGNMENT = ((0.0, 0.004, -0.003), (0.005, 0.0, 0.006), (-0.004, 0.003, 0.0))
-ZERO_V, SENSITIVITY_V, VREF_V, FULL_SCALE = 1.35, 0.002, 3.3, 1023
-# 400 Hz: the default 0.05 deg/s/sqrt(Hz) is then 1.0 deg/s (0.62 count) per sample, and a
-# Gaussian of sigma counts leaves at most exp(-2 pi^2 sigma^2)/pi counts of quantisation bias
-# on a mean: 5e-4 count = 4e-4 deg/s of rate, far under the targets (at 200 Hz, sigma = 0.44
-# count leaves 0.007 count = 0.018 deg/s, above the bias target). The white noise on a 30 s
-# mean does not depend on the rate, so nothing else is gained by going faster.
-RATE_HZ = 400.0
-RATES_DPS = (20.0, 50.0, 100.0)
-PLATEAU_S = 30.0
-TABLE_AXES = ("x", "-x", "y", "-y", "z", "-z")
-GRAVITY = 9.80665
+from quetzal.bench import calib_protocol
+from quetzal.bench.calib_protocol import (  # noqa: F401 - the bench's public names
+    GRAVITY, PLATEAU_S, PROTOCOLS, RATE_HZ, TABLE_AXES, TRUE_BIAS_DPS, TRUE_MISALIGNMENT, TRUE_SCALE, scenario,
+    true_model, turn_on_bias_floor_dps, worst_of)
+
 TARGETS = {"scale_pct": 0.05, "bias_dps": 0.01, "misalignment_mrad": 0.1}
 UNITS = {"scale_pct": "%", "bias_dps": "deg/s", "misalignment_mrad": "mrad"}
 CONFIGS = {
@@ -89,19 +79,14 @@ class ConfigResult:
 class CalibBench:
     seeds: int
     rate_hz: float
+    protocol: str
+    rates_dps: tuple     # one run's plateau rates, deg/s about the table axis
     setup: str
     truth: dict
     targets: dict
     configs: tuple
     sim_s: float
     notes: tuple
-
-
-def true_model() -> tuple[np.ndarray, np.ndarray]:
-    """The simulated gyro as ``raw = S @ rate + b``: S (3, 3) counts per deg/s, b (3,) counts."""
-    k = FULL_SCALE / VREF_V
-    m = np.eye(3) + np.array(TRUE_MISALIGNMENT) * (1.0 - np.eye(3))
-    return k * SENSITIVITY_V * np.diag(TRUE_SCALE) @ m, k * (ZERO_V + SENSITIVITY_V * np.array(TRUE_BIAS_DPS))
 
 
 def output_errors(s_est, b_est, s_true, b_true) -> Errors:
@@ -123,27 +108,14 @@ def summarize(errors, targets=TARGETS) -> tuple[dict, dict, dict]:
     return rms, worst, {k: worst[k] <= targets[k] for k in pooled}
 
 
-def scenario(axis: str, seed: int, rate_hz: float = RATE_HZ, random_walk: bool = True) -> dict:
-    """One rate-table run about ``axis`` as a parse_scenario dict."""
-    rates = (0.0, *RATES_DPS, 0.0)
-    gyro = {"scale": list(TRUE_SCALE), "bias": list(TRUE_BIAS_DPS), "misalignment": [list(r) for r in TRUE_MISALIGNMENT],
-            "zero_v": ZERO_V, "sensitivity_v": SENSITIVITY_V, "adc_vref_v": VREF_V, "adc_full_scale": FULL_SCALE}
-    if not random_walk:
-        gyro["bias_rw_density"] = 0.0
-    return {"scenario": {"name": f"bench-calib-{axis}", "duration_s": PLATEAU_S * len(rates), "seed": seed},
-            "mount": {"kind": "rate_table", "table_axis_body": axis,
-                      "profile": [{"t_s": PLATEAU_S * i, "rate_dps": r} for i, r in enumerate(rates)]},
-            "sensors": {"gyro": gyro}, "airframe": {"gravity_mps2": GRAVITY},
-            "firmware": {"rate_hz": rate_hz}}
-
-
-def _simulate(seed: int, rate_hz: float, random_walk: bool):
+def _simulate(seed: int, rate_hz: float, random_walk: bool, protocol: str):
     """The six runs of one seed: (records by axis, accelerometer counts by axis)."""
     from quetzal import sim
 
     records, acc = {}, {}
     for i, axis in enumerate(TABLE_AXES):
-        sc = sim.parse_scenario(scenario(axis, 1000 * seed + i, rate_hz, random_walk), f"bench-calib {axis}")
+        data = scenario(axis, 1000 * seed + i, rate_hz, random_walk, protocol)
+        sc = sim.parse_scenario(data, f"bench-calib {axis}")
         log = sim.run(sc)
         records[axis] = record_from_log(log, sc, f"seed {seed} axis {axis}")
         acc[axis] = log.acc_raw.astype(float)
@@ -162,7 +134,7 @@ def record_from_log(log, sc, source: str):
     return GyroRecord(t=log.t, ref_dps=np.degrees(log.table_rate)[:, None] * axis, raw=log.gyro_raw.astype(float),
                       raw_unit="counts", temp_c=np.full(len(log.t), float(sc.sensors.imu.get("temperature_c", 25.0))),
                       force_mps2=np.broadcast_to(GRAVITY * axis, (len(log.t), 3)),
-                      rails=(0.0, float(FULL_SCALE)), source=source)
+                      rails=(0.0, float(calib_protocol.FULL_SCALE)), source=source)
 
 
 def _fit_quetzal(records):
@@ -188,38 +160,47 @@ def _fit_imucal(records, acc, plateaus, rate_hz: float):
     from imucal import TurntableCalibration
     from imucal.ferraris_calibration import FerrarisSignalRegions
 
-    def samples(axis, kind):
-        rec = records[axis]
+    def samples(run, kind, positive_about=None):
+        rec = records[run]
         keep = np.zeros(len(rec.t), bool)
         for p in plateaus:
-            if p.source == rec.source and p.kind == kind:
+            if p.source == rec.source and p.kind == kind and (positive_about is None or p.ref_dps[positive_about] > 0):
                 keep |= (rec.t >= p.t_start_s) & (rec.t <= p.t_end_s)
         return keep
 
     regions, angles = {}, []
-    for axis in "xyz":
+    for k, axis in enumerate("xyz"):
         for sign, tag in (("", "p"), ("-", "a")):
             still = samples(sign + axis, "rest")
             regions[f"acc_{axis}_{tag}"] = acc[sign + axis][still]
             regions[f"gyr_{axis}_{tag}"] = records[sign + axis].raw[still]
-        turning = samples(axis, axis)
-        regions[f"acc_{axis}_rot"] = acc[axis][turning]
-        regions[f"gyr_{axis}_rot"] = records[axis].raw[turning]
+        # One rotation per axis: the plateaus turning positively about the sensor axis, from both mountings.
+        turning = {run: samples(run, axis, k) for run in (axis, "-" + axis)}
+        for name, data in (("acc", acc), ("gyr", {run: records[run].raw for run in turning})):
+            regions[f"{name}_{axis}_rot"] = np.concatenate([data[run][keep] for run, keep in turning.items()])
         # The table's own angle over the section, as its encoder would give it.
-        angles.append(float(records[axis].ref_dps[turning, "xyz".index(axis)].sum()) / rate_hz)
+        angles.append(sum(float(records[run].ref_dps[keep, k].sum()) for run, keep in turning.items()) / rate_hz)
     angle = float(np.mean(angles))
     cal = TurntableCalibration(grav=GRAVITY, expected_angle=angle).compute(
         FerrarisSignalRegions(**regions), sampling_rate_hz=rate_hz, from_acc_unit="a.u.", from_gyr_unit="a.u.")
     return cal.K_g @ cal.R_g, cal.b_g, (max(angles) - min(angles)) / angle
 
 
-def run(seeds: int = 8, rate_hz: float = RATE_HZ, configs=tuple(CONFIGS)) -> CalibBench:
-    """Simulates ``seeds`` x six runs per configuration and fits both methods to each seed's runs."""
+def run(seeds: int = 8, rate_hz: float = RATE_HZ, configs=tuple(CONFIGS), protocol: str = "recommended") -> CalibBench:
+    """Simulates ``seeds`` x six runs of ``protocol`` per configuration and fits both methods to each seed's runs."""
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1, user_api="blas"):  # see quetzal.calib.gyro.calibrate
+        return _run(seeds, rate_hz, configs, protocol)
+
+
+def _run(seeds, rate_hz, configs, protocol) -> CalibBench:
     try:
         import imucal
         imucal_version, imucal_note = getattr(imucal, "__version__", "?"), ""
     except ImportError:
         imucal_version, imucal_note = None, "imucal is not installed (pip install imucal): its rows are skipped"
+    proto = PROTOCOLS[protocol]
     s_true, b_true = true_model()
     sim_s, out, spreads = 0.0, [], []
     for name in configs:
@@ -228,7 +209,7 @@ def run(seeds: int = 8, rate_hz: float = RATE_HZ, configs=tuple(CONFIGS)) -> Cal
         wall = {"quetzal": 0.0, "imucal": 0.0}
         for seed in range(1, seeds + 1):
             t0 = time.perf_counter()
-            records, acc = _simulate(seed, rate_hz, name != "white")
+            records, acc = _simulate(seed, rate_hz, name != "white", protocol)
             t1 = time.perf_counter()
             s, b, plateaus, pred = _fit_quetzal(records)
             t2 = time.perf_counter()
@@ -248,19 +229,30 @@ def run(seeds: int = 8, rate_hz: float = RATE_HZ, configs=tuple(CONFIGS)) -> Cal
         methods = {"quetzal": _method("Quetzal full model: calibrate(records, 'full') on all plateaus of the "
                                       "six runs, the bias as a random walk from each run's start (REML)",
                                       errs["quetzal"], wall["quetzal"], expected=summarize(predicted)[0])}
+        positive = "+".join(f"{r:g}" for r in sorted({abs(r) for r in proto.turning}))
         methods["imucal"] = _method(
             f"imucal {imucal_version or '(missing)'} TurntableCalibration (Ferraris): bias from the rest plateaus, scale and "
-            "misalignment from the integrated 20+50+100 deg/s plateaus about +x, +y, +z", errs["imucal"],
+            f"misalignment from the {positive} deg/s plateaus integrated, one rotation per axis: those turning "
+            "positively about +x, +y, +z (Ferraris has no use for the other direction)", errs["imucal"],
             wall["imucal"], imucal_note)
         out.append(ConfigResult(name, CONFIGS[name], methods))
     notes = [f"imucal's expected_angle is one number for all three axes: the table angles of the three turning "
              f"sections differ by at most {max(spreads):.1e} of it"] if spreads else []
     notes += [imucal_note] if imucal_note else []
-    setup = (f"{seeds} seeds x 6 runs (table axis {', '.join(TABLE_AXES)}), each {', '.join(f'{r:g}' for r in (0.0, *RATES_DPS, 0.0))}"
-             f" deg/s for {PLATEAU_S:g} s apiece; 10-bit ADC, gyro and firmware at {rate_hz:g} Hz")
+    if "default" in configs:
+        floor = turn_on_bias_floor_dps(rate_hz)
+        terms = 3 * seeds
+        notes.append(f"turn-on bias under the random walk: 1-sigma floor sqrt(q n)/scale/sqrt(6 runs) = "
+                     f"{np.sqrt(np.mean(floor ** 2)):.4f} deg/s whatever the rates; the worst of {terms} terms "
+                     f"is under {worst_of(terms, float(floor.max())):.3f} deg/s half the time, "
+                     f"{worst_of(terms, float(floor.max()), 0.95):.3f} deg/s 95 % of the time (docs/benchmarks.md)")
+    setup = (f"protocol {protocol} ({proto.summary}): {seeds} seeds x 6 runs (mounting {', '.join(TABLE_AXES)}), each "
+             f"{', '.join(f'{r:g}' for r in proto.rates_dps)} deg/s for {PLATEAU_S:g} s apiece; 10-bit ADC, gyro "
+             f"and firmware at {rate_hz:g} Hz")
     truth = {"scale": TRUE_SCALE, "bias_dps": TRUE_BIAS_DPS, "misalignment": TRUE_MISALIGNMENT,
              "sensitivity_counts_per_dps": s_true, "bias_counts": b_true}
-    return CalibBench(seeds, rate_hz, setup, truth, dict(TARGETS), tuple(out), sim_s, tuple(notes))
+    return CalibBench(seeds, rate_hz, protocol, proto.rates_dps, setup, truth, dict(TARGETS), tuple(out), sim_s,
+                      tuple(notes))
 
 
 def _method(description, errors, fit_s, note="", expected=None) -> MethodResult:

@@ -198,8 +198,14 @@ def calibrate(records, model: str = "full", *, tolerance_dps: float = 0.2, min_d
         notes.append(f"{saturated} plateau(s) touch an ADC rail and are left out")
     if model == "paper":
         return _paper_calibration(plateaus, units[0], notes)
-    fit = fit_full(plateaus, temp_degree=temp_degree, g_sensitivity=g_sensitivity, min_temp_span_c=min_temp_span_c,
-                   samples=records if drift == "auto" else None, owner=owner)
+    # The drift model factors hundreds of small (~200 x 200) covariances: a multithreaded BLAS
+    # splits each over every core and, on a small busy machine, its threads mostly wait on each
+    # other (a 180 x 180 Cholesky: 2.4 ms on two busy cores, 0.13 ms on one thread).
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1, user_api="blas"):
+        fit = fit_full(plateaus, temp_degree=temp_degree, g_sensitivity=g_sensitivity,
+                       min_temp_span_c=min_temp_span_c, samples=records if drift == "auto" else None, owner=owner)
     return _full_calibration(fit, plateaus, units[0], notes + list(fit.notes))
 
 
