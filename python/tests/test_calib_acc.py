@@ -13,7 +13,7 @@ from quetzal.calib import acc, acc_io, params
 from quetzal.cli import main as quetzal_main
 
 G = 9.80665
-TABLE_AXES = ("x", "-x", "y", "-y", "z", "-z")  # python/quetzal/bench/calib.py's six table axes
+TABLE_AXES = ("x", "-x", "y", "-y", "z", "-z")  # the six mountings of python/quetzal/bench/calib_protocol.py
 
 
 def main(argv):
