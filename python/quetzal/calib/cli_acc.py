@@ -6,9 +6,7 @@
 
 from __future__ import annotations
 
-import json
 import math
-import sys
 from pathlib import Path
 
 from quetzal.cli import _finite
@@ -47,7 +45,7 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     from quetzal.calib import acc, acc_io
-    from quetzal.cli import UsageError, check_outputs
+    from quetzal.cli import UsageError, check_outputs, write_and_print
 
     check_outputs(args.out, args.plot, force=args.force, prog=PROG)
     settings = {"min_still_s": args.min_still, "acc_tol": args.acc_tol, "gravity_mps2": args.gravity}
@@ -56,22 +54,10 @@ def run(args) -> int:
         cal = acc.calibrate(records, args.model, gravity_mps2=args.gravity, min_duration_s=args.min_still,
                             acc_tol=args.acc_tol)
         doc = acc_io.calibration_document(cal, records, sensor_id=args.sensor_id, settings=settings)
-        written = []
-        if args.out:
-            acc_io.write_json(args.out, doc)
-            written.append(args.out)
     except acc.AccCalibrationError as exc:
         raise UsageError(str(exc), PROG) from None
-    if args.plot:
-        try:
-            _figure(cal).savefig(args.plot, dpi=110)
-        except OSError as exc:
-            raise UsageError(f"cannot write {args.plot!r}: {exc.strerror or exc}", PROG) from None
-        written.append(args.plot)
-    print(json.dumps(doc, indent=1) if args.json else summary_text(cal, len(records)))
-    if written:
-        print("wrote " + ", ".join(written), file=sys.stderr if args.json else sys.stdout)
-    return 0
+    return write_and_print(doc, lambda: _figure(cal), lambda: summary_text(cal, len(records)), out=args.out,
+                           plot=args.plot, as_json=args.json, prog=PROG)
 
 
 def _figure(cal):

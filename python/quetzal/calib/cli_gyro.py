@@ -7,16 +7,12 @@ with one line on stderr for bad input.
 
 from __future__ import annotations
 
-import json
 import math
-import sys
 from pathlib import Path
 
 from quetzal.cli import _finite
 
 PROG = "quetzal calibrate gyro"
-
-
 
 
 def register(subparsers) -> None:
@@ -58,7 +54,7 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     from quetzal.calib import gyro, gyro_io
-    from quetzal.cli import UsageError, check_outputs
+    from quetzal.cli import UsageError, check_outputs, write_and_print
 
     check_outputs(args.out, args.plot, force=args.force, prog=PROG)
     settings = {"tolerance_dps": args.tolerance, "min_duration_s": args.min_plateau, "settle_s": args.settle,
@@ -69,27 +65,16 @@ def run(args) -> int:
                              settle_s=args.settle, g_sensitivity=args.g_sensitivity, drift=args.drift,
                              temp_degree=args.temp_degree if args.temp_degree == "auto" else int(args.temp_degree))
         doc = gyro_io.calibration_document(cal, records, sensor_id=args.sensor_id, settings=settings)
-        written = []
-        if args.out:
-            gyro_io.write_json(args.out, doc)
-            written.append(args.out)
     except gyro.GyroCalibrationError as exc:
         raise UsageError(str(exc), PROG) from None
-    if args.plot:
-        from quetzal.calib.gyro_plot import calibration_figure
+    return write_and_print(doc, lambda: _figure(cal), lambda: summary_text(cal, len(records)), out=args.out,
+                           plot=args.plot, as_json=args.json, prog=PROG)
 
-        try:
-            calibration_figure(cal).savefig(args.plot, dpi=110)
-        except OSError as exc:
-            raise UsageError(f"cannot write {args.plot!r}: {exc.strerror or exc}", PROG) from None
-        written.append(args.plot)
-    if args.json:
-        print(json.dumps(doc, indent=1))
-    else:
-        print(summary_text(cal, len(records)))
-    if written:
-        print("wrote " + ", ".join(written), file=sys.stderr if args.json else sys.stdout)
-    return 0
+
+def _figure(cal):
+    from quetzal.calib.gyro_plot import calibration_figure
+
+    return calibration_figure(cal)
 
 
 def summary_text(cal, n_logs: int) -> str:
