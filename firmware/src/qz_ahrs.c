@@ -13,6 +13,7 @@ QzAhrsSettings qz_ahrs_default_settings(void)
 {
     QzAhrsSettings s = {
         .tau_acc_s = 3.0f,
+        .tau_rate_ref_rad_s = 0.0f,     /* off: see docs/attitude.md for when to turn it on */
         .bias_tau_rest_s = 3.0f,
         .bias_tau_motion_s = 300.0f,
         .bias_max_rad_s = 0.0872665f,   /* 5 deg/s */
@@ -36,8 +37,8 @@ static bool non_negative(float x) { return x >= 0.0f && isfinite(x); }
 
 QzStatus qz_ahrs_init(QzAhrs *a, const QzAhrsSettings *s, float dt_s)
 {
-    if (!(dt_s > 0.0f && dt_s <= 1.0f) || !positive(s->tau_acc_s) || !positive(s->bias_tau_rest_s) ||
-        !non_negative(s->bias_tau_motion_s) || !non_negative(s->bias_max_rad_s) ||
+    if (!(dt_s > 0.0f && dt_s <= 1.0f) || !positive(s->tau_acc_s) || !non_negative(s->tau_rate_ref_rad_s) ||
+        !positive(s->bias_tau_rest_s) || !non_negative(s->bias_tau_motion_s) || !non_negative(s->bias_max_rad_s) ||
         !positive(s->rest_gyr_rad_s) || !positive(s->rest_acc_mps2) || !non_negative(s->rest_time_s) ||
         !positive(s->rest_filter_tau_s) || !positive(s->acc_range_mps2) ||
         !positive(s->gyro_range_rad_s) || !positive(s->gravity_mps2) || !non_negative(s->latency_s) ||
@@ -56,6 +57,11 @@ QzStatus qz_ahrs_init(QzAhrs *a, const QzAhrsSettings *s, float dt_s)
     a->k_rest_fast = one_pole(0.2f * s->rest_filter_tau_s, dt_s);
     a->k_bias_rest = one_pole(s->bias_tau_rest_s, dt_s);
     a->k_bias_motion = s->bias_tau_motion_s > 0.0f ? 1.0f / s->bias_tau_motion_s : 0.0f;
+    /* The rate that drifts the quasi-inertial frame matters over the filter's memory, tau_acc_s. */
+    a->k_rate = one_pole(s->tau_acc_s, dt_s);
+    a->inv_rate_ref = s->tau_rate_ref_rad_s > 0.0f ? 1.0f / s->tau_rate_ref_rad_s : 0.0f;
+    float most = s->tau_acc_s / (2.0f * dt_s); /* tau >= 2 dt: tau_acc / tau = gain^(1/3) <= most */
+    a->tau_gain_max = most * most * most;
     qz_ahrs_reset(a);
     return QZ_OK;
 }
@@ -67,6 +73,8 @@ void qz_ahrs_reset(QzAhrs *a)
     a->q_inc = kZupToNed; /* the identity of the z-up frame */
     a->acc_lp_i = zero;
     a->inv_norm = 0.0f;
+    a->rate_h_lp = 0.0f;
+    a->tau_ratio = 1.0f;
     a->acc_lp_rate = zero;
     a->bias = zero;
     a->rate = zero;
@@ -81,6 +89,8 @@ void qz_ahrs_reset(QzAhrs *a)
 }
 
 QzQuat qz_ahrs_quat_zup(const QzAhrs *a) { return qz_quat_mul(qz_quat_conj(kZupToNed), qz_ahrs_quat(a)); }
+
+float qz_ahrs_tau_acc(const QzAhrs *a) { return a->settings.tau_acc_s * a->tau_ratio; }
 
 bool qz_ahrs_at_rest(const QzAhrs *a) { return a->rest_s >= a->settings.rest_time_s; }
 

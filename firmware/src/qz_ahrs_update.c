@@ -127,11 +127,40 @@ static void initialise(QzAhrs *a, QzVec3 g, bool gyro_ok, QzVec3 f)
     a->acc_lp_i = f;
     a->inv_norm = 1.0f / sqrtf(f.x * f.x + f.y * f.y + f.z * f.z);
     a->acc_lp_rate = zero;
+    a->rate_h_lp = 0.0f;
+    a->tau_ratio = 1.0f;
     a->rest_gyr_lp = gyro_ok ? g : zero;
     a->rest_acc_lp = f;
     a->rest_gyr_f = a->rest_gyr_lp;
     a->rest_acc_f = f;
     a->initialised = true;
+}
+
+/* 1 + W / ref, capped so that tau stays at or above 2 sample periods. */
+static inline float tau_gain(const QzAhrs *a)
+{
+    float gain = 1.0f + a->rate_h_lp * a->inv_rate_ref;
+    return gain < a->tau_gain_max ? gain : a->tau_gain_max;
+}
+
+/*
+ * The rotation-adaptive time constant (docs/attitude.md). A gyro scale error e tilts the
+ * quasi-inertial frame's vertical at up to e |w_h|, w_h the rate about horizontal axes (a turn about
+ * the vertical moves no gravity), and the filter lags that drift by tau; a linear acceleration of a
+ * body that does not travel far gets through the 2nd-order low-pass as 1/tau^2. Minimising
+ * (e W + b) tau + k / tau^2 gives tau = tau_acc (1 + W / ref)^(-1/3), ref = b / e. w is the rate
+ * in the quasi-inertial frame, y the filtered specific force there, inv its 1/|y|.
+ */
+static void adapt_tau(QzAhrs *a, float wx, float wy, float wz, QzVec3 y, float inv)
+{
+    float up = (wx * y.x + wy * y.y + wz * y.z) * inv;
+    float h2 = (wx * wx + wy * wy + wz * wz) - up * up;
+    float wh = h2 > 0.0f ? sqrtf(h2) : 0.0f;
+    a->rate_h_lp += a->k_rate * (wh - a->rate_h_lp);
+    float gain = tau_gain(a), r = a->tau_ratio;
+    /* r = gain^(-1/3) by one Newton step from the last value (W moves slowly); exact after a jump. */
+    float x = gain * r * r * r;
+    a->tau_ratio = x > 0.98f && x < 1.02f ? r * (4.0f - x) * (1.0f / 3.0f) : 1.0f / cbrtf(gain);
 }
 
 /* Filters the specific force in the quasi-inertial frame and turns the result onto the vertical. */
@@ -151,6 +180,14 @@ static void correct(QzAhrs *a, QzVec3 f)
 
     QzVec3 y = a->acc_lp_i, v = a->acc_lp_rate;
     float kp = a->k_pos, kv = a->k_vel, dt = a->dt_s;
+    float inv_ref = a->inv_rate_ref;
+    if (inv_ref > 0.0f) {
+        /* tau = tau_acc r: 2 dt / tau^2 = k_pos g r and 2 dt / tau = k_vel g r^2 with g r^3 = 1. The
+         * last sample's r keeps the square root of adapt_tau off this sample's chain. */
+        float gain = tau_gain(a), r = a->tau_ratio;
+        kp *= gain * r;
+        kv *= gain * r * r;
+    }
     v.x += kp * (ix - y.x) - kv * v.x;
     v.y += kp * (iy - y.y) - kv * v.y;
     v.z += kp * (iz - y.z) - kv * v.z;
@@ -192,6 +229,10 @@ static void correct(QzAhrs *a, QzVec3 f)
     QzQuat r = {(q.w - cx * q.x - cy * q.y) * s, (q.x + cx * q.w + cy * q.z) * s,
                 (q.y - cx * q.z + cy * q.w) * s, (q.z + cx * q.y - cy * q.x) * s};
     a->q_inc = r;
+    if (inv_ref > 0.0f) {
+        adapt_tau(a, g0 * a->rate.x + g1 * a->rate.y + g2 * a->rate.z, g3 * a->rate.x + g4 * a->rate.y + g5 * a->rate.z,
+                  g6 * a->rate.x + g7 * a->rate.y + g8 * a->rate.z, y, inv);
+    }
 
     if (a->k_bias_motion > 0.0f && a->rest_s < a->settings.rest_time_s) {
         /* The correction undoes the drift that a bias error e caused: delta ~ -R e dt on the

@@ -88,6 +88,7 @@ static const Entry kTable[] = {
     /* The estimator (qz_ahrs) and the paper's integrator. */
     VI("EST_TYPE", estimator, CT_ENUM, 0.0f, 1.0f),
     VF("EST_TAU_ACC", ahrs.tau_acc_s, "s", 0.01f, 100.0f),
+    VF("EST_TAU_RATE", ahrs.tau_rate_ref_rad_s, "rad/s", 0.0f, 10.0f),
     VF("EST_BIAS_TAU_R", ahrs.bias_tau_rest_s, "s", 0.01f, 1000.0f),
     VF("EST_BIAS_TAU_M", ahrs.bias_tau_motion_s, "s", 0.0f, 100000.0f),
     VF("EST_BIAS_MAX", ahrs.bias_max_rad_s, "rad/s", 0.0f, 1.0f),

@@ -96,7 +96,7 @@ _C_DEFAULTS = lib.qz_ahrs_default_settings()
 # The ranges qz_ahrs_init accepts, checked here to name the culprit: (lowest, lowest allowed?, highest).
 # Its rate-dependent limits (tau_acc_s >= 2 sample periods, rate_hz >= 1) are diagnosed from its refusal.
 _AHRS_RANGES = {
-    "tau_acc_s": (0.0, False, None), "bias_tau_rest_s": (0.0, False, None),
+    "tau_acc_s": (0.0, False, None), "tau_rate_ref_rad_s": (0.0, True, None), "bias_tau_rest_s": (0.0, False, None),
     "bias_tau_motion_s": (0.0, True, None), "bias_max_rad_s": (0.0, True, None),
     "rest_gyr_rad_s": (0.0, False, None), "rest_acc_mps2": (0.0, False, None),
     "rest_time_s": (0.0, True, None), "rest_filter_tau_s": (0.0, False, None),
@@ -138,7 +138,12 @@ class QuetzalSettings:
         Time constant of the accelerometer low-pass in the quasi-inertial frame, s, > 0
         and at least two sample periods (default 3): a 2nd-order Butterworth with cut-off
         sqrt(2) / (2 pi tau_acc_s) Hz. Longer rides out longer accelerations, shorter
-        corrects gyro drift faster.
+        corrects gyro drift faster. With ``tau_rate_ref_rad_s`` it is the value without rotation.
+    tau_rate_ref_rad_s : float
+        Rotation-adaptive time constant, rad/s, >= 0 (default 0: off): the low-pass uses
+        tau_acc_s * (1 + W / tau_rate_ref_rad_s)^(-1/3), W the horizontal rotation rate low-passed
+        over tau_acc_s. Fast tumbling shortens it, since the gyro's scale error then drifts the
+        vertical faster. docs/attitude.md gives the argument and a setting for logs like BROAD's.
     bias_tau_rest_s : float
         Time constant of the bias estimate while at rest, s, > 0 (default 3).
     bias_tau_motion_s : float
@@ -172,6 +177,7 @@ class QuetzalSettings:
     """
 
     tau_acc_s: float = _C_DEFAULTS.tau_acc_s
+    tau_rate_ref_rad_s: float = _C_DEFAULTS.tau_rate_ref_rad_s
     bias_tau_rest_s: float = _C_DEFAULTS.bias_tau_rest_s
     bias_tau_motion_s: float = _C_DEFAULTS.bias_tau_motion_s
     bias_max_rad_s: float = _C_DEFAULTS.bias_max_rad_s

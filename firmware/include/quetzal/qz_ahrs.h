@@ -32,7 +32,10 @@
 #include "qz_status.h"
 
 typedef struct {
-    float tau_acc_s;           /* accelerometer low-pass in the quasi-inertial frame, s */
+    float tau_acc_s;           /* accelerometer low-pass in the quasi-inertial frame, s (without rotation) */
+    float tau_rate_ref_rad_s;  /* rotation-adaptive time constant: tau = tau_acc_s (1 + W / this)^(-1/3),
+                                  W the horizontal rotation rate low-passed over tau_acc_s, rad/s
+                                  (0: off, tau = tau_acc_s; see docs/attitude.md) */
     float bias_tau_rest_s;     /* bias estimate time constant while at rest, s */
     float bias_tau_motion_s;   /* bias estimate time constant in motion, s (0: off) */
     float bias_max_rad_s;      /* bias estimates are clamped to +-this, rad/s */
@@ -63,12 +66,17 @@ typedef struct {
     float k_rest;              /* ... for rest_filter_tau_s */
     float k_rest_fast;         /* ... for the samples' own smoothing, rest_filter_tau_s / 5 */
     float k_bias_rest, k_bias_motion;
+    float k_rate;              /* one-pole gain of the horizontal-rate low-pass (tau_acc_s) */
+    float inv_rate_ref;        /* 1 / tau_rate_ref_rad_s (0: off), s/rad */
+    float tau_gain_max;        /* cap on 1 + W / ref, so that tau stays >= 2 sample periods */
     /* State */
     QzQuat q_gyr;              /* body to quasi-inertial frame, strapdown */
     QzQuat q_inc;              /* quasi-inertial to earth, NED (so the output is one product) */
     QzVec3 acc_lp_i;           /* filtered specific force, quasi-inertial frame */
     QzVec3 acc_lp_rate;        /* its rate of change, m/s^3 */
     float inv_norm;            /* 1 / |acc_lp_i|, tracked by a Newton step per sample, s^2/m */
+    float rate_h_lp;           /* W: low-passed horizontal rotation rate, rad/s */
+    float tau_ratio;           /* tau / tau_acc_s = (1 + W / ref)^(-1/3), tracked by a Newton step */
     QzVec3 bias;               /* gyro bias estimate, rad/s, body */
     QzVec3 rate;               /* last bias-corrected body rate, rad/s */
     QzVec3 rest_gyr_lp, rest_acc_lp;   /* slow means (rest_filter_tau_s) */
@@ -79,8 +87,8 @@ typedef struct {
     uint8_t flags;             /* QzAhrsFlags of the last update */
 } QzAhrs;
 
-/* Defaults: tau_acc 3 s, bias 3 s at rest / 300 s in motion, rest 2 deg/s and 0.5 m/s^2 for
- * 1.5 s, no latency compensation. */
+/* Defaults: tau_acc 3 s (not rotation-adaptive), bias 3 s at rest / 300 s in motion, rest 2 deg/s
+ * and 0.5 m/s^2 for 1.5 s, no latency compensation. */
 QzAhrsSettings qz_ahrs_default_settings(void);
 
 /* QZ_ERR_ARG (state untouched) for a bad setting or a sample period outside (0, 1] s. */
@@ -105,6 +113,10 @@ void qz_ahrs_hold_rest(QzAhrs *ahrs);
 
 /* True while the rest detector holds. */
 bool qz_ahrs_at_rest(const QzAhrs *ahrs);
+
+/* The accelerometer low-pass's time constant in use, s: tau_acc_s, shortened by fast horizontal
+ * rotation when tau_rate_ref_rad_s > 0. */
+float qz_ahrs_tau_acc(const QzAhrs *ahrs);
 
 /* True once the estimate has had an accelerometer fix for 2 tau_acc_s. */
 bool qz_ahrs_converged(const QzAhrs *ahrs);

@@ -150,6 +150,7 @@ ACC = table(*_FRONT_END)
 # QzAhrsSettings: [firmware.ahrs]
 AHRS = table(
     positive("tau_acc_s"),
+    nonneg("tau_rate_ref_rad_s"),
     positive("bias_tau_rest_s"),
     nonneg("bias_tau_motion_s"),
     nonneg("bias_max_rad_s"),
