@@ -116,3 +116,14 @@ def test_bad_arguments_exit_2_with_one_line(capsys, argv):
     code = main(argv)
     _, err = capsys.readouterr()
     assert code == 2 and len(err.strip().splitlines()) == 1
+
+
+@needs_sim
+def test_the_timed_loop_is_a_real_hover():
+    # The loop speed is measured on a vehicle that flies: armed, the throttle the bisection finds
+    # gives the asked thrust/weight, and it hangs on the rope above its start (a refused arm once
+    # timed an idle vehicle at throttle 1, thrust 0).
+    throttle = sim.hover_throttle(1.05, tol=1e-2)
+    _, steps, tw, height, tilt = sim._run_once(3.0, throttle)
+    assert 0.2 < throttle < 0.6 and abs(tw - 1.05) < 0.03
+    assert 0.1 < height < 1.0 and tilt < 1.0 and steps == 3000

@@ -182,6 +182,9 @@ def hover_scenario(duration_s: float, throttle: float, log_rate_hz: float = 10.0
         veh.esc_start_duty_pct[i], veh.esc_full_duty_pct[i] = veh.esc_start_duty_pct[0], veh.esc_full_duty_pct[0]
         fw.esc.min_duty_pct[i], fw.esc.max_duty_pct[i] = fw.esc.min_duty_pct[0], fw.esc.max_duty_pct[0]
     fw.attitude.step_s = 1e-3  # one RK4 step per tick, not the paper's 0.1 s
+    # Armed at 0 s: only the link and low-throttle checks, as in the tests whose subject is not
+    # arming (the others wait for the estimate to converge, 6 s; docs/safety.md).
+    fw.supervisor.arm_checks = (1 << lib.QZ_CHECK_LINK) | (1 << lib.QZ_CHECK_THROTTLE_LOW)
     sc = ffi.new("QsScenario *")
     sc.plant = _plant(ffi, lib, veh, lib.QS_MOUNT_TETHER)[0]
     lib.qs_imu_default_params(ffi.addressof(sc[0], "imu"))
