@@ -88,7 +88,15 @@ void qz_ahrs_reset(QzAhrs *a)
     a->flags = 0;
 }
 
-QzQuat qz_ahrs_quat_zup(const QzAhrs *a) { return qz_quat_mul(qz_quat_conj(kZupToNed), qz_ahrs_quat(a)); }
+/* q_zn* (x) q_NED written out: a general product would multiply q_zn's two zeros too (float code
+ * cannot drop them), which costs flash for nothing. */
+QzQuat qz_ahrs_quat_zup(const QzAhrs *a)
+{
+    QzQuat q = qz_ahrs_quat(a);
+    float h = kZupToNed.x;
+    QzQuat r = {h * q.x + h * q.y, -(h * q.w) - h * q.z, h * q.z - h * q.w, h * q.x - h * q.y};
+    return r;
+}
 
 float qz_ahrs_tau_acc(const QzAhrs *a) { return a->settings.tau_acc_s * a->tau_ratio; }
 
