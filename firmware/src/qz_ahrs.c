@@ -9,11 +9,12 @@
 /* Earth z-up (x, y arbitrary) to NED: half a turn about (1, 1, 0)/sqrt(2) swaps x, y, flips z. */
 static const QzQuat kZupToNed = {0.0f, 0.70710678f, 0.70710678f, 0.0f};
 
+/* The general tune: cross-validated on BROAD (docs/attitude.md), it beats VQF there. */
 QzAhrsSettings qz_ahrs_default_settings(void)
 {
     QzAhrsSettings s = {
-        .tau_acc_s = 3.0f,
-        .tau_rate_ref_rad_s = 0.0f,     /* off: see docs/attitude.md for when to turn it on */
+        .tau_acc_s = 6.0f,
+        .tau_rate_ref_rad_s = 0.17453292f, /* 10 deg/s: a 0.3 % scale error against 0.03 deg/s of bias drift */
         .bias_tau_rest_s = 3.0f,
         .bias_tau_motion_s = 300.0f,
         .bias_max_rad_s = 0.0872665f,   /* 5 deg/s */
@@ -26,6 +27,18 @@ QzAhrsSettings qz_ahrs_default_settings(void)
         .gravity_mps2 = 9.80665f,
         .latency_s = 0.0f,
     };
+    return s;
+}
+
+/* A hovering vehicle hardly turns about horizontal axes, so the general tune's tau stays near 6 s and
+ * passes more gyro drift and not yet learnt bias than a 3 s filter: in the closed loop the absolute
+ * attitude error grows from 0.22 to 0.38 deg, the roll 10 ms after arming from 2.1 to 4.5 deg
+ * (docs/attitude.md). A constant 3 s keeps both, and arming (converged: 2 tau_acc) at 6 s. */
+QzAhrsSettings qz_ahrs_flight_settings(void)
+{
+    QzAhrsSettings s = qz_ahrs_default_settings();
+    s.tau_acc_s = 3.0f;
+    s.tau_rate_ref_rad_s = 0.0f;
     return s;
 }
 

@@ -11,7 +11,7 @@ QzVehicleSettings qz_vehicle_default_settings(void)
     s.gyro = qz_gyro_default_settings();
     s.acc = qz_acc_default_settings();
     s.estimator = QZ_ESTIMATOR_QUETZAL;
-    s.ahrs = qz_ahrs_default_settings();
+    s.ahrs = qz_ahrs_flight_settings(); /* not the general tune: a hover barely rotates (qz_ahrs.h) */
     /* A 1 kHz loop, the closed-loop modes' rate; the paper's 10 Hz (its 100 ms acquisition
      * period) is IMU_RATE 10 and still flies OPEN_LOOP. */
     s.imu_rate_hz = 1000.0f;

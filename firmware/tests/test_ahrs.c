@@ -17,53 +17,67 @@ static float inclination_deg(QzQuat a, QzQuat b)
     return atan2f(qz_vec3_norm(qz_vec3_cross(ua, ub)), qz_vec3_dot(ua, ub)) / kDeg;
 }
 
-static QzAhrs make(float rate_hz)
+static QzAhrs make_tuned(QzAhrsSettings s, float rate_hz)
 {
-    QzAhrsSettings s = qz_ahrs_default_settings();
     QzAhrs a;
     QZ_CHECK(qz_ahrs_init(&a, &s, 1.0f / rate_hz) == QZ_OK);
     return a;
 }
 
+static QzAhrs make(float rate_hz) { return make_tuned(qz_ahrs_default_settings(), rate_hz); }
+
+/* The general tune (the default) and the vehicle's: what a vehicle relies on is checked with both. */
+static QzAhrsSettings tune(int i) { return i == 0 ? qz_ahrs_default_settings() : qz_ahrs_flight_settings(); }
+static const char *const kTuneName[2] = {"general", "flight"};
+
 static void gyro_bias_at_rest_is_found_within_30_s(void)
 {
     /* A level sensor at rest with a 1 deg/s bias on every axis and white noise (0.1 deg/s rms). */
-    QzAhrs a = make(200.0f);
-    unsigned seed = 1u;
-    QzVec3 bias = qz_vec3(1.0f * kDeg, -1.0f * kDeg, 1.0f * kDeg);
-    for (int k = 0; k < 30 * 200; k++) {
-        QzVec3 n = qz_vec3(qz_test_uniform(&seed, -1.7e-3f, 1.7e-3f), qz_test_uniform(&seed, -1.7e-3f, 1.7e-3f),
-                           qz_test_uniform(&seed, -1.7e-3f, 1.7e-3f));
-        qz_ahrs_update(&a, qz_vec3_add(bias, n), qz_vec3(0.01f, -0.02f, kG));
+    for (int i = 0; i < 2; i++) {
+        QzAhrs a = make_tuned(tune(i), 200.0f);
+        unsigned seed = 1u;
+        QzVec3 bias = qz_vec3(1.0f * kDeg, -1.0f * kDeg, 1.0f * kDeg);
+        for (int k = 0; k < 30 * 200; k++) {
+            QzVec3 n = qz_vec3(qz_test_uniform(&seed, -1.7e-3f, 1.7e-3f), qz_test_uniform(&seed, -1.7e-3f, 1.7e-3f),
+                               qz_test_uniform(&seed, -1.7e-3f, 1.7e-3f));
+            qz_ahrs_update(&a, qz_vec3_add(bias, n), qz_vec3(0.01f, -0.02f, kG));
+        }
+        QZ_CHECK(qz_ahrs_at_rest(&a));
+        QZ_CHECK_NEAR(a.bias.x / kDeg, 1.0, 0.05);
+        QZ_CHECK_NEAR(a.bias.y / kDeg, -1.0, 0.05);
+        QZ_CHECK_NEAR(a.bias.z / kDeg, 1.0, 0.05);
+        QZ_CHECK(qz_ahrs_converged(&a));
     }
-    QZ_CHECK(qz_ahrs_at_rest(&a));
-    QZ_CHECK_NEAR(a.bias.x / kDeg, 1.0, 0.05);
-    QZ_CHECK_NEAR(a.bias.y / kDeg, -1.0, 0.05);
-    QZ_CHECK_NEAR(a.bias.z / kDeg, 1.0, 0.05);
-    QZ_CHECK(qz_ahrs_converged(&a));
 }
 
 static void first_sample_fixes_the_inclination_and_a_wrong_start_converges(void)
 {
-    /* Tilted 60 deg about x: the first sample alone gives the inclination. */
-    QzQuat truth = qz_quat_from_rotvec(qz_vec3(60.0f * kDeg, 0.0f, 0.0f));
-    QzAhrs a = make(100.0f);
-    qz_ahrs_update(&a, qz_vec3(0.0f, 0.0f, 0.0f), gravity_in_body(truth, kG));
-    QZ_CHECK(inclination_deg(qz_ahrs_quat_zup(&a), truth) < 0.01f);
-    /* Now the body is really at 120 deg from that (the gyro never saw it turn): the estimate
-     * converges with the filter's time constant, from any tilt, also through upside down. */
-    QzQuat other = qz_quat_from_rotvec(qz_vec3(0.0f, 120.0f * kDeg, 30.0f * kDeg));
-    QzVec3 f = gravity_in_body(other, kG);
-    float err_1tau = 0.0f;
-    for (int k = 1; k <= 15 * 100; k++) {
-        qz_ahrs_update(&a, qz_vec3(0.0f, 0.0f, 0.0f), f);
-        if (k == 300) err_1tau = inclination_deg(qz_ahrs_quat_zup(&a), other);
+    for (int i = 0; i < 2; i++) {
+        /* Tilted 60 deg about x: the first sample alone gives the inclination. */
+        QzQuat truth = qz_quat_from_rotvec(qz_vec3(60.0f * kDeg, 0.0f, 0.0f));
+        QzAhrs a = make_tuned(tune(i), 100.0f);
+        int tau_n = (int)(a.settings.tau_acc_s * 100.0f); /* no rotation: tau is tau_acc_s */
+        qz_ahrs_update(&a, qz_vec3(0.0f, 0.0f, 0.0f), gravity_in_body(truth, kG));
+        QZ_CHECK(inclination_deg(qz_ahrs_quat_zup(&a), truth) < 0.01f);
+        /* Now the body is really at 120 deg from that (the gyro never saw it turn): the estimate
+         * converges with the filter's time constant, from any tilt, also through upside down; and it
+         * counts as converged (the vehicle arms) after 2 tau_acc of fixes, not before. */
+        QzQuat other = qz_quat_from_rotvec(qz_vec3(0.0f, 120.0f * kDeg, 30.0f * kDeg));
+        QzVec3 f = gravity_in_body(other, kG);
+        float err_1tau = 0.0f;
+        for (int k = 1; k <= 5 * tau_n; k++) {
+            qz_ahrs_update(&a, qz_vec3(0.0f, 0.0f, 0.0f), f);
+            if (k == tau_n) err_1tau = inclination_deg(qz_ahrs_quat_zup(&a), other);
+            if (k == 2 * tau_n - 2) QZ_CHECK(!qz_ahrs_converged(&a));
+            if (k == 2 * tau_n + 1) QZ_CHECK(qz_ahrs_converged(&a));
+        }
+        float err_5tau = inclination_deg(qz_ahrs_quat_zup(&a), other);
+        printf("  wrong start, %s tune: %.1f deg after 1 tau, %.3f deg after 5 tau\n", kTuneName[i],
+               (double)err_1tau, (double)err_5tau);
+        /* The Butterworth's envelope decays as exp(-t / tau): 120 deg * exp(-5) = 0.8 deg. */
+        QZ_CHECK(err_1tau < 100.0f);
+        QZ_CHECK(err_5tau < 1.0f);
     }
-    float err_5tau = inclination_deg(qz_ahrs_quat_zup(&a), other);
-    printf("  wrong start: %.1f deg after 1 tau, %.3f deg after 5 tau\n", (double)err_1tau, (double)err_5tau);
-    /* The Butterworth's envelope decays as exp(-t / tau): 120 deg * exp(-5) = 0.8 deg. */
-    QZ_CHECK(err_1tau < 100.0f);
-    QZ_CHECK(err_5tau < 1.0f);
 }
 
 static void rotation_with_consistent_gravity_is_tracked(void)
@@ -130,10 +144,13 @@ static void the_fastest_filter_allowed_keeps_its_inverse_norm_exact(void)
 static void level_acceleration_tilts_the_estimate_only_through_the_filter(void)
 {
     /* Level, no rotation, a 2 m/s^2 forward acceleration for 1 s (a quadrotor's dash). An
-     * accelerometer-only tilt would be atan(2/9.81) = 11.5 deg. The filter's step response after
-     * 1 s of a 3 s time constant is below 10 %, so the estimate may tilt at most ~1.2 deg; and it
-     * comes back within 0.2 deg 5 time constants later. */
+     * accelerometer-only tilt would be atan(2/9.81) = 11.5 deg. The estimate tilts by no more than
+     * the filter's step response after 1 s lets through, r = 1 - e^(-t/tau) (cos(t/tau) + sin(t/tau))
+     * (wn = sqrt(2)/tau, zeta = 1/sqrt(2)): 2.5 % at 6 s, 8.8 % at 3 s; and it comes back within
+     * 0.2 deg 5 time constants later. */
     QzAhrs a = make(200.0f);
+    float tau = a.settings.tau_acc_s, x = 1.0f / tau; /* no rotation: tau is tau_acc_s */
+    float r = 1.0f - expf(-x) * (cosf(x) + sinf(x));
     QzQuat level = qz_quat_identity();
     for (int k = 0; k < 200; k++) qz_ahrs_update(&a, qz_vec3(0.0f, 0.0f, 0.0f), qz_vec3(0.0f, 0.0f, kG));
     float worst = 0.0f;
@@ -141,9 +158,12 @@ static void level_acceleration_tilts_the_estimate_only_through_the_filter(void)
         qz_ahrs_update(&a, qz_vec3(0.0f, 0.0f, 0.0f), qz_vec3(-2.0f, 0.0f, kG));
         worst = fmaxf(worst, inclination_deg(qz_ahrs_quat_zup(&a), level));
     }
-    printf("  1 s at 2 m/s^2: tilt error %.2f deg\n", (double)worst);
-    QZ_CHECK(worst < 0.1f * atanf(2.0f / kG) / kDeg);
-    for (int k = 0; k < 15 * 200; k++) qz_ahrs_update(&a, qz_vec3(0.0f, 0.0f, 0.0f), qz_vec3(0.0f, 0.0f, kG));
+    float bound = atanf(2.0f * r / kG) / kDeg;
+    printf("  1 s at 2 m/s^2: tilt error %.3f deg, the filter lets %.3f deg through\n", (double)worst, (double)bound);
+    QZ_CHECK(worst < 1.02f * bound + 0.01f); /* 2 %: Euler integration at fs / fc ~ 5000, float32 */
+    for (int k = 0; k < (int)(5.0f * tau * 200.0f); k++) {
+        qz_ahrs_update(&a, qz_vec3(0.0f, 0.0f, 0.0f), qz_vec3(0.0f, 0.0f, kG));
+    }
     QZ_CHECK(inclination_deg(qz_ahrs_quat_zup(&a), level) < 0.2f);
 }
 

@@ -129,21 +129,21 @@ def _ahrs_setting(name: str, value) -> float:
 class QuetzalSettings:
     """Settings of Quetzal's estimator: ``QzAhrsSettings`` field by field, same names and units.
 
-    The defaults are the C core's ``qz_ahrs_default_settings()`` (shown here as
-    of writing); docs/attitude.md explains each one.
+    The defaults are the C core's ``qz_ahrs_default_settings()``, the general tune (shown
+    here as of writing); :meth:`flight` gives the vehicle's. docs/attitude.md explains each one.
 
     Attributes
     ----------
     tau_acc_s : float
         Time constant of the accelerometer low-pass in the quasi-inertial frame, s, > 0
-        and at least two sample periods (default 3): a 2nd-order Butterworth with cut-off
+        and at least two sample periods (default 6, flight 3): a 2nd-order Butterworth with cut-off
         sqrt(2) / (2 pi tau_acc_s) Hz. Longer rides out longer accelerations, shorter
         corrects gyro drift faster. With ``tau_rate_ref_rad_s`` it is the value without rotation.
     tau_rate_ref_rad_s : float
-        Rotation-adaptive time constant, rad/s, >= 0 (default 0: off): the low-pass uses
-        tau_acc_s * (1 + W / tau_rate_ref_rad_s)^(-1/3), W the horizontal rotation rate low-passed
-        over tau_acc_s. Fast tumbling shortens it, since the gyro's scale error then drifts the
-        vertical faster. docs/attitude.md gives the argument and a setting for logs like BROAD's.
+        Rotation-adaptive time constant, rad/s, >= 0 (default 0.1745 = 10 deg/s; flight 0: off):
+        the low-pass uses tau_acc_s * (1 + W / tau_rate_ref_rad_s)^(-1/3), W the horizontal
+        rotation rate low-passed over tau_acc_s. Fast tumbling shortens it, since the gyro's
+        scale error then drifts the vertical faster. docs/attitude.md gives the argument and its evaluation on BROAD.
     bias_tau_rest_s : float
         Time constant of the bias estimate while at rest, s, > 0 (default 3).
     bias_tau_motion_s : float
@@ -193,6 +193,18 @@ class QuetzalSettings:
     def __post_init__(self):
         for f in dataclasses.fields(self):
             object.__setattr__(self, f.name, _ahrs_setting(f.name, getattr(self, f.name)))
+
+    @classmethod
+    def flight(cls) -> "QuetzalSettings":
+        """The vehicle's tune, the C core's ``qz_ahrs_flight_settings()``: the general one with
+        tau_acc_s 3 and the rotation-adaptive time constant off (``dataclasses.replace`` changes
+        a field of it).
+
+        A hovering vehicle hardly rotates, so the general tune's longer time constant would pass
+        more gyro drift into its attitude; docs/attitude.md compares the two.
+        """
+        c = lib.qz_ahrs_flight_settings()
+        return cls(**{f.name: getattr(c, f.name) for f in dataclasses.fields(cls)})
 
 
 @dataclass(frozen=True)

@@ -1,10 +1,13 @@
 """The rotation-adaptive accelerometer time constant of Quetzal's estimator (tau_rate_ref_rad_s).
 
 tau = tau_acc_s (1 + W / ref)^(-1/3), W the rotation rate about horizontal axes low-passed over
-tau_acc_s (docs/attitude.md). The truths are analytic: scipy's Rotation for the motion, the
-Butterworth's lag of a slow turn (tau, in time) for what a gyro scale error does, and the BROAD
-trials' optical reference for the real-data bounds.
+tau_acc_s (docs/attitude.md). It is on in the general tune (the default) and off in the flight
+tune. The truths are analytic: scipy's Rotation for the motion, the Butterworth's lag of a slow turn
+(tau, in time) for what a gyro scale error does, and the BROAD trials' optical reference for the
+real-data bounds.
 """
+
+import dataclasses
 
 import math
 import os
@@ -21,8 +24,7 @@ from quetzal.core import ffi, lib
 G = 9.81
 UP = np.array([0.0, 0.0, -G])  # specific force at rest in NED: it points up
 BROAD = Path(os.environ.get("QZ_BROAD_DIR") or Path(__file__).resolve().parents[3] / "shared" / "data" / "broad")
-# The setting docs/attitude.md gives for logs that start at rest (the bias learnt) and tumble.
-BROAD_SETTING = dict(tau_acc_s=6.0, tau_rate_ref_rad_s=math.radians(10.0))
+FLIGHT = dataclasses.asdict(attitude.QuetzalSettings.flight())
 
 
 def inclination_deg(q_wxyz, truth):
@@ -63,12 +65,19 @@ def test_tau_follows_the_formula_for_the_horizontal_rate_only(axis, horizontal):
     assert tau == pytest.approx(want, rel=2e-3)
 
 
-def test_off_by_default_and_then_the_output_is_unchanged(rng):
+def test_on_in_the_general_tune_and_off_in_the_flight_tune(rng):
+    # docs/attitude.md: the general tune is tau_acc 6 s with a 10 deg/s reference; the flight tune is
+    # the same with tau_acc 3 s and the adaptive time constant off.
+    general, flight = attitude.QuetzalSettings(), attitude.QuetzalSettings.flight()
+    assert general.tau_acc_s == 6.0 and general.tau_rate_ref_rad_s == pytest.approx(math.radians(10.0), rel=1e-6)
+    assert flight == dataclasses.replace(general, tau_acc_s=3.0, tau_rate_ref_rad_s=0.0)
     gyr, acc, _ = tumble((1.0, 0.0, 0.0), 3.0, 10.0, 100.0)
     acc = acc + rng.normal(0.0, 0.5, acc.shape)
-    assert attitude.QuetzalSettings().tau_rate_ref_rad_s == 0.0
-    assert tau_after(gyr, acc, 100.0) == attitude.QuetzalSettings().tau_acc_s
-    assert np.array_equal(attitude.estimate(gyr, acc, 100.0), attitude.estimate(gyr, acc, 100.0, tau_rate_ref_rad_s=0.0))
+    # 10 s at 3 rad/s about a horizontal axis: W ~ 2.4 rad/s shortens tau to ~ 0.4 tau_acc when on.
+    assert tau_after(gyr, acc, 100.0) < 0.5 * general.tau_acc_s
+    assert tau_after(gyr, acc, 100.0, **FLIGHT) == flight.tau_acc_s
+    assert np.array_equal(attitude.estimate(gyr, acc, 100.0, **FLIGHT),
+                          attitude.estimate(gyr, acc, 100.0, tau_acc_s=3.0, tau_rate_ref_rad_s=0.0))
 
 
 @pytest.mark.parametrize("ref", [0.0, 0.2])
@@ -92,20 +101,21 @@ def test_exact_data_stay_exact_and_a_level_push_tilts_as_with_a_constant_tau():
     t = np.arange(int(20 * rate)) / rate
     w = np.array([0.4, -0.8, 0.6])
     truth = Rotation.from_euler("ZYX", [0.7, 0.4, -0.9]) * Rotation.from_rotvec(np.outer(t, w))
-    q = attitude.estimate(np.tile(w, (len(t), 1)), truth.inv().apply(UP), rate, **BROAD_SETTING)
+    q = attitude.estimate(np.tile(w, (len(t), 1)), truth.inv().apply(UP), rate)  # the general tune: adaptive
     assert inclination_deg(q, truth).max() < 0.01
     # Without rotation W stays ~0 (only the in-motion bias estimate's tiny rates): a level push meets
     # tau_acc_s as the constant filter does, so its tilt bound (test_attitude_quetzal) carries over.
     gyr, acc = np.zeros((4000, 3)), np.tile(UP, (4000, 1))
     acc[1000:1400, 0] += 2.0
-    constant = attitude.estimate(gyr, acc, rate, tau_acc_s=BROAD_SETTING["tau_acc_s"])
-    adaptive = attitude.estimate(gyr, acc, rate, **BROAD_SETTING)
+    constant = attitude.estimate(gyr, acc, rate, tau_rate_ref_rad_s=0.0)
+    adaptive = attitude.estimate(gyr, acc, rate)
     level = Rotation.identity(len(acc))
     assert inclination_deg(constant, level).max() > 0.5
     assert np.abs(inclination_deg(adaptive, level) - inclination_deg(constant, level)).max() < 1e-3
 
 
-def test_broad_trials_with_the_documented_setting_stay_within_the_test_bounds():
+def test_broad_trials_with_the_flight_tune_stay_within_the_test_bounds():
+    # The general tune's BROAD bounds are test_attitude_quetzal's; the vehicle's tune keeps them too.
     trials = sorted(BROAD.glob("*.mat"))
     if not trials:
         pytest.skip(f"BROAD trials not found in {BROAD}")
@@ -113,10 +123,10 @@ def test_broad_trials_with_the_documented_setting_stay_within_the_test_bounds():
     rmse = {}
     for path in trials:
         d = scipy.io.loadmat(path)
-        q = attitude.estimate(d["imu_gyr"], d["imu_acc"], float(d["sampling_rate"].item()), **BROAD_SETTING)
+        q = attitude.estimate(d["imu_gyr"], d["imu_acc"], float(d["sampling_rate"].item()), **FLIGHT)
         ref = d["opt_quat"]
         use = (d["movement"].ravel() == 1) & np.isfinite(ref).all(axis=1)
         inc = inclination_deg(q[use], enu_to_ned * Rotation.from_quat(ref[use][:, [1, 2, 3, 0]]))
         rmse[path.name[:2]] = float(np.sqrt(np.mean(inc ** 2)))
-    print("BROAD inclination RMSE with", BROAD_SETTING, {k: round(v, 3) for k, v in rmse.items()})
+    print("BROAD inclination RMSE with the flight tune", {k: round(v, 3) for k, v in rmse.items()})
     assert len(rmse) == 6 and max(rmse.values()) <= 2.0 and np.mean(list(rmse.values())) <= 1.0, rmse

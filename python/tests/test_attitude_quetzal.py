@@ -24,6 +24,8 @@ BROAD = Path(os.environ.get("QZ_BROAD_DIR") or Path(__file__).resolve().parents[
 G = 9.81
 UP_NED = np.array([0.0, 0.0, -G])  # specific force at rest, NED: it points up
 TAU_ACC = attitude.QuetzalSettings().tau_acc_s
+# What a vehicle relies on (bias at rest, a wrong start, convergence) is checked with its tune too.
+TUNES = {"general": attitude.QuetzalSettings(), "flight": attitude.QuetzalSettings.flight()}
 
 
 def errors_deg(q_wxyz, truth):
@@ -85,35 +87,38 @@ def test_constant_skew_rotation_matches_scipy_truth_in_ned(latency_s):
     assert np.abs(r.euler[:, 1:] - Rotation.from_quat(r.q[:, [1, 2, 3, 0]]).as_euler("ZYX")[:, 1:]).max() < 1e-5
 
 
-def test_1_deg_s_gyro_bias_at_rest_is_learnt_within_0_05_deg_s_in_30_s(rng):
+@pytest.mark.parametrize("tune", TUNES)
+def test_1_deg_s_gyro_bias_at_rest_is_learnt_within_0_05_deg_s_in_30_s(rng, tune):
     rate, bias = 200.0, np.radians([1.0, 1.0, 1.0])
     gyr, acc = static_log(Rotation.from_euler("ZYX", [0.2, 0.3, -0.2]), int(30 * rate), rng,
                           gyr_noise=np.radians(0.05), acc_noise=0.02)
 
-    r = attitude.estimate_full(gyr + bias, acc, rate)
+    r = attitude.estimate_full(gyr + bias, acc, rate, **dataclasses.asdict(TUNES[tune]))
 
     assert r.rest[-1] and np.abs(np.degrees(r.bias[-1] - bias)).max() < 0.05
 
 
+@pytest.mark.parametrize("tune", TUNES)
 @pytest.mark.parametrize("tilt_deg", [10.0, 90.0, 170.0])
-def test_tilt_unseen_by_the_gyro_is_corrected_within_the_butterworth_envelope(tilt_deg):
+def test_tilt_unseen_by_the_gyro_is_corrected_within_the_butterworth_envelope(tilt_deg, tune):
     # Level for 2 s, then the sensor is tilted while the gyro reads 0: the estimate starts wrong by
     # tilt_deg. Its vertical is the direction of the filtered specific force, so the error follows the
     # step response of the 2nd-order Butterworth (wn = sqrt(2)/tau, zeta = 1/sqrt(2)):
     # e^(-t/tau) (cos(t/tau) + sin(t/tau)) of the tilt, inside the envelope sqrt(2) e^(-t/tau).
-    rate, k0 = 200.0, 400
+    # Without rotation tau is tau_acc_s in either tune.
+    rate, k0, tau = 200.0, 400, TUNES[tune].tau_acc_s
     tilted = Rotation.from_rotvec(np.radians(tilt_deg) * np.array([0.6, 0.8, 0.0]))
-    gyr, acc = static_log(Rotation.identity(), int(30 * rate))
+    gyr, acc = static_log(Rotation.identity(), k0 + int(10 * tau * rate))
     acc[k0:] = tilted.inv().apply(UP_NED)
 
-    r = attitude.estimate_full(gyr, acc, rate)
+    r = attitude.estimate_full(gyr, acc, rate, **dataclasses.asdict(TUNES[tune]))
 
     inc, _ = errors_deg(r.q[k0:], Rotation.concatenate([tilted] * (len(gyr) - k0)))
     t = np.arange(len(inc)) / rate
-    late = t >= 3 * TAU_ACC
-    assert (inc[late] <= tilt_deg * np.sqrt(2) * np.exp(-t[late] / TAU_ACC) + 0.05).all()
-    assert inc[t >= 5 * TAU_ACC].max() < 0.01 * tilt_deg + 0.05
-    assert not r.converged[int(2 * TAU_ACC * rate) - 2] and r.converged[int(2 * TAU_ACC * rate) + 1]
+    late = t >= 3 * tau
+    assert (inc[late] <= tilt_deg * np.sqrt(2) * np.exp(-t[late] / tau) + 0.05).all()
+    assert inc[t >= 5 * tau].max() < 0.01 * tilt_deg + 0.05
+    assert not r.converged[int(2 * tau * rate) - 2] and r.converged[int(2 * tau * rate) + 1]
 
 
 @pytest.mark.parametrize("accel_mps2, duration_s", [(2.0, 2.0), (5.0, 1.0)])
@@ -121,7 +126,8 @@ def test_level_flight_acceleration_tilts_no_more_than_the_filter_lets_through(ac
     # Level, no rotation: the quasi-inertial frame is the earth frame, so the filter sees the specific
     # force (a(t), 0, -g) as it is. Its vertical stays g and its horizontal part is a * r(t), r the
     # Butterworth's response to the push; the estimate tilts by atan(a max r / g). 2 m/s^2 for 2 s
-    # lets 0.42 of the push through (4.8 deg), where the raw accelerometer would say 11.5 deg.
+    # lets 0.21 of the push through at tau 6 s (2.5 deg; 0.41 and 4.8 deg at 3 s), where the raw
+    # accelerometer would say 11.5 deg. Without rotation tau is tau_acc_s.
     rate, k0 = 200.0, 1000
     gyr, acc = static_log(Rotation.identity(), int(40 * rate))
     push = np.zeros(len(acc))
@@ -218,8 +224,9 @@ def test_settings_mirror_the_c_struct_and_its_defaults():
     c_fields = ffi.typeof("QzAhrsSettings").fields
     assert [f.name for f in dataclasses.fields(attitude.QuetzalSettings)] == [name for name, _ in c_fields]
     assert all(field.type.cname == "float" for _, field in c_fields)
-    defaults = lib.qz_ahrs_default_settings()
-    assert all(getattr(attitude.QuetzalSettings(), name) == getattr(defaults, name) for name, _ in c_fields)
+    for ours, theirs in ((attitude.QuetzalSettings(), lib.qz_ahrs_default_settings()),
+                         (attitude.QuetzalSettings.flight(), lib.qz_ahrs_flight_settings())):
+        assert all(getattr(ours, name) == getattr(theirs, name) for name, _ in c_fields)
     assert attitude.DEFAULT_METHOD == "quetzal" and attitude.methods()["quetzal"] is attitude.QuetzalSettings
 
 

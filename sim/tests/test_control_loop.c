@@ -76,7 +76,7 @@ static int loop_init(Loop *L, QzEscProtocol protocol, const QzControlSettings *c
     L->acc = qz_acc_default_settings();
     calibrate(&L->gyro, &ip.gyro);
     calibrate(&L->acc, &ip.acc);
-    QzAhrsSettings as = qz_ahrs_default_settings();
+    QzAhrsSettings as = qz_ahrs_flight_settings(); /* the vehicle's tune, as qz_vehicle uses */
     QzAirframe af = qz_airframe_gaui330x();
     QzMixerSettings ms = qz_airframe_mixer_settings(&af);
     if (qz_ahrs_init(&L->ahrs, &as, 1.0f / RATE_HZ) != QZ_OK ||

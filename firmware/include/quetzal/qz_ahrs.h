@@ -87,9 +87,15 @@ typedef struct {
     uint8_t flags;             /* QzAhrsFlags of the last update */
 } QzAhrs;
 
-/* Defaults: tau_acc 3 s (not rotation-adaptive), bias 3 s at rest / 300 s in motion, rest 2 deg/s
- * and 0.5 m/s^2 for 1.5 s, no latency compensation. */
+/* The general tune, for logs and offline work: tau_acc 6 s, rotation-adaptive with a 10 deg/s
+ * reference, bias 3 s at rest / 300 s in motion, rest 2 deg/s and 0.5 m/s^2 for 1.5 s, no latency
+ * compensation. */
 QzAhrsSettings qz_ahrs_default_settings(void);
+
+/* The vehicle's tune (qz_vehicle_default_settings): the general one with tau_acc 3 s, not
+ * rotation-adaptive, so that a hovering vehicle's estimate carries less gyro drift and arms
+ * (converged) after 6 s. docs/attitude.md compares the two. */
+QzAhrsSettings qz_ahrs_flight_settings(void);
 
 /* QZ_ERR_ARG (state untouched) for a bad setting or a sample period outside (0, 1] s. */
 QzStatus qz_ahrs_init(QzAhrs *ahrs, const QzAhrsSettings *settings, float dt_s);

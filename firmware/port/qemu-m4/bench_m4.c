@@ -56,29 +56,36 @@ double bench_insn(uint32_t t0, uint32_t t1, int calls)
     return bench_per_count * (double)bench_elapsed(t0, t1) / calls;
 }
 
-/* The core's parts one at a time, at the rates their own docs quote. */
-static void bench_parts(void)
+/* qz_ahrs_update at 1 kHz with one tune, leaving the estimator in *ahrs. */
+static double bench_ahrs_update(QzAhrs *ahrs, QzAhrsSettings as)
 {
-    QzAhrsSettings as = qz_ahrs_default_settings();
-    QzAhrs ahrs;
-    qz_ahrs_init(&ahrs, &as, 0.001f);
+    qz_ahrs_init(ahrs, &as, 0.001f);
     QzVec3 g = {0.01f, -0.02f, 0.03f}, f = {0.3f, -0.2f, 9.7f};
-    qz_ahrs_update(&ahrs, g, f);
+    qz_ahrs_update(ahrs, g, f);
     uint32_t t0 = bench_now();
     for (int i = 0; i < N; i++) {
         g.x = 0.01f + 1e-5f * (float)i; /* keep the inputs moving so nothing is hoisted */
-        qz_ahrs_update(&ahrs, g, f);
+        qz_ahrs_update(ahrs, g, f);
     }
     uint32_t t1 = bench_now();
-    bench_sink = ahrs.q_gyr.w;
-    double ahrs_insn = bench_insn(t0, t1, N);
+    bench_sink += ahrs->q_gyr.w;
+    return bench_insn(t0, t1, N);
+}
 
-    t0 = bench_now();
+/* The core's parts one at a time, at the rates their own docs quote. */
+static void bench_parts(void)
+{
+    QzAhrs ahrs;
+    double ahrs_insn = bench_ahrs_update(&ahrs, qz_ahrs_default_settings());
+    double flight_insn = bench_ahrs_update(&ahrs, qz_ahrs_flight_settings()); /* the vehicle's */
+    QzVec3 g = {0.01f, -0.02f, 0.03f};
+
+    uint32_t t0 = bench_now();
     for (int i = 0; i < N; i++) {
         QzQuat q = qz_ahrs_quat(&ahrs);
         bench_sink += q.w;
     }
-    t1 = bench_now();
+    uint32_t t1 = bench_now();
     double quat_insn = bench_insn(t0, t1, N);
 
     QzPaperAttitudeSettings ps = qz_paper_attitude_default_settings();
@@ -153,7 +160,9 @@ static void bench_parts(void)
     bench_sink += eo.pulse_us[0] + ro.torque_nm.y;
 
     printf("instructions per call on Cortex-M4F (QEMU icount):\n");
-    printf("  qz_ahrs_update            %7.0f\n", ahrs_insn);
+    printf("  qz_ahrs_update            %7.0f  (general tune, qz_ahrs_default_settings)\n", ahrs_insn);
+    printf("  qz_ahrs_update            %7.0f  (flight tune, qz_ahrs_flight_settings: the vehicle's)\n",
+           flight_insn);
     printf("  qz_ahrs_quat              %7.0f\n", quat_insn);
     printf("  qz_paper_attitude_update  %7.0f  (h = 0.1 s, one RK4 step)\n", paper_insn);
     printf("  qz_step (vehicle tick)    %7.0f  (Quetzal's estimator, open loop, mixer, ESC; 10 Hz)\n", tick_insn);
