@@ -1,6 +1,7 @@
 /*
  * COMMAND_LONG / COMMAND_INT: every command addressed to us gets a COMMAND_ACK (see docs/link.md).
- * Arm/disarm and kill, the motor test, the gyro calibration at rest, message requests.
+ * Arm/disarm and kill, the motor test, the gyro and board-level calibrations at rest, message
+ * requests.
  */
 #include "qz_node_priv.h"
 
@@ -112,15 +113,64 @@ static void motor_test(QzNode *n, const QzCommand *c, uint64_t time_us)
     say(n, MAV_SEVERITY_INFO, t.s);
 }
 
+/* An angle in degrees with two decimals below 10 deg and one above, so the text fits 50 characters. */
+static void text_deg(QzText *t, float rad)
+{
+    float deg = rad * 57.2957795f;
+    qz_text_fixed(t, deg, fabsf(deg) < 9.995f ? 2 : 1);
+}
+
+/* Board level ("level horizon"): one measurement of the settled estimate at rest, stored as
+ * CAL_LEVEL_ROLL / CAL_LEVEL_PITCH through the parameter path (checked, applied, saved), which
+ * re-initialises the vehicle, so the estimator settles again in the new frame. */
+static void level(QzNode *n, const QzCommand *c)
+{
+    float off[2];
+    const char *no = NULL;
+    if (n->vehicle.armed || n->arm_request || n->vehicle.supervisor.state == QZ_SUP_MOTOR_TEST) {
+        no = "Level calibration refused: armed or motor test";
+    } else if (n->calibrate_gyro_pending) {
+        no = "Level calibration refused: gyro calibration on";
+    } else if (qz_vehicle_level_offsets(&n->vehicle, off) != QZ_OK) {
+        no = "Level cal: keep the vehicle still and level";
+    }
+    if (no != NULL) {
+        ack(n, c, MAV_RESULT_TEMPORARILY_REJECTED);
+        say(n, MAV_SEVERITY_WARNING, no);
+        return;
+    }
+    const int roll = qz_params_find("CAL_LEVEL_ROLL"), pitch = qz_params_find("CAL_LEVEL_PITCH");
+    const float old_roll = n->params.value[roll];
+    QzText why;
+    if (qz_node_param_change(n, (size_t)roll, off[0], false, &why) != QZ_OK ||
+        qz_node_param_change(n, (size_t)pitch, off[1], true, &why) != QZ_OK) {
+        (void)qz_node_param_change(n, (size_t)roll, old_roll, false, NULL); /* both or neither */
+        ack(n, c, MAV_RESULT_FAILED);
+        say(n, MAV_SEVERITY_WARNING, why.s);
+        return;
+    }
+    ack(n, c, MAV_RESULT_ACCEPTED);
+    QzText t;
+    qz_text_init(&t);
+    qz_text_str(&t, "Level calibration done: roll ");
+    text_deg(&t, off[0]);
+    qz_text_str(&t, " pitch ");
+    text_deg(&t, off[1]);
+    qz_text_str(&t, " deg");
+    say(n, MAV_SEVERITY_INFO, t.s);
+}
+
 static void calibration(QzNode *n, const QzCommand *c, uint64_t time_us)
 {
     bool others = false;
     for (int i = 1; i < 7; i++) {
-        others = others || c->param[i] != 0.0f;
+        others = others || (i != 4 && c->param[i] != 0.0f);
     }
-    if (others) {
+    if (!others && c->param[0] == 0.0f && c->param[4] == 2.0f) {
+        level(n, c);
+    } else if (others || c->param[4] != 0.0f) {
         ack(n, c, MAV_RESULT_UNSUPPORTED);
-        say(n, MAV_SEVERITY_WARNING, "Calibration: only the gyro (param1 = 1)");
+        say(n, MAV_SEVERITY_WARNING, "Calibration: only gyro (p1 = 1) or level (p5 = 2)");
     } else if (c->param[0] == 0.0f) { /* all zero: cancel */
         if (n->calibrate_gyro_pending) {
             qz_node_calibration_finish(n, MAV_RESULT_FAILED);

@@ -72,6 +72,9 @@ static const Entry kTable[] = {
     SENSOR("CAL_GYRO_", gyro, "deg/s", "V/(deg/s)"),
     /* The accelerometers (readings and rates in m/s^2). */
     SENSOR("CAL_ACC_", acc, "m/s^2", "V/(m/s^2)"),
+    /* Board level: the sensor board's roll and pitch on the airframe (PREFLIGHT_CALIBRATION param5 = 2). */
+    VF("CAL_LEVEL_ROLL", level_rad[0], "rad", -QZ_LEVEL_MAX_RAD, QZ_LEVEL_MAX_RAD),
+    VF("CAL_LEVEL_PITCH", level_rad[1], "rad", -QZ_LEVEL_MAX_RAD, QZ_LEVEL_MAX_RAD),
     /* ESC PWM (Table 2's per-motor limits). */
     VI("ESC_PROTOCOL", esc.protocol, CT_ENUM, 0.0f, 2.0f),
     VF("ESC_RATE", esc.rate_hz, "Hz", 1.0f, 500.0f),

@@ -25,6 +25,7 @@ QzVehicleSettings qz_vehicle_default_settings(void)
     s.supervisor = qz_supervisor_default_settings();
     s.control = qz_control_default_settings();
     s.battery_ref_v = 12.0f; /* the 3S pack under a hover load, fresh (docs/airframe.md) */
+    s.level_rad[0] = s.level_rad[1] = 0.0f;
     return s;
 }
 
@@ -38,6 +39,7 @@ QzStatus qz_vehicle_init(QzVehicle *v, const QzVehicleSettings *s)
     QzEscOutput probe;
     float idle[QZ_MOTOR_COUNT] = {0.0f, 0.0f, 0.0f, 0.0f};
     QzEuler level = {0.0f, 0.0f, 0.0f};
+    QzMat3 level_rot;
     /* Validate every module before touching *v, so a bad set leaves the old vehicle intact. */
     if (!(s->imu_rate_hz >= 1.0f && s->imu_rate_hz <= 100000.0f) ||
         s->ahrs_divider < 1u || s->ahrs_divider > 16u || s->control_divider < 1u || s->control_divider > 16u ||
@@ -50,7 +52,8 @@ QzStatus qz_vehicle_init(QzVehicle *v, const QzVehicleSettings *s)
                          &probe) != QZ_OK ||
         qz_supervisor_init(&supervisor, &s->supervisor) != QZ_OK ||
         !(s->battery_ref_v >= 0.0f && s->battery_ref_v <= 100.0f) ||
-        qz_control_check_settings(&s->control) != QZ_OK) {
+        qz_control_check_settings(&s->control) != QZ_OK ||
+        qz_vehicle_level_rotation(s->level_rad, &level_rot) != QZ_OK) {
         return QZ_ERR_ARG;
     }
     /* The controller's filters need their update rate well above their cut-off: at the paper's
@@ -79,6 +82,8 @@ QzStatus qz_vehicle_init(QzVehicle *v, const QzVehicleSettings *s)
     v->last_time_us = 0u;
     v->has_time = false;
     v->armed = false;
+    v->level_on = s->level_rad[0] != 0.0f || s->level_rad[1] != 0.0f;
+    v->level_rot = level_rot;
     return QZ_OK;
 }
 
@@ -259,6 +264,10 @@ QzStatus qz_step(QzVehicle *v, const QzVehicleInputs *in, QzVehicleOutputs *out)
 
     out->gyro = qz_gyro_convert(&v->settings.gyro, in->gyro_counts);
     out->acc = qz_gyro_convert(&v->settings.acc, in->acc_counts);
+    if (v->level_on) { /* a level board (the default) costs one test */
+        out->gyro.rate = qz_mat3_mul_vec3(v->level_rot, out->gyro.rate);
+        out->acc.rate = qz_mat3_mul_vec3(v->level_rot, out->acc.rate);
+    }
     if (out->gyro.saturated != 0) {
         flags |= QZ_VEHICLE_GYRO_SATURATED;
     }

@@ -175,6 +175,88 @@ static void message_interval_sets_the_stream_rate(void)
     QZ_CHECK(bench_ack(&b, MAV_CMD_SET_MESSAGE_INTERVAL) == MAV_RESULT_DENIED); /* never silent */
 }
 
+/* A store that keeps what the node saves (the board's IMU_RATE 10 loaded, as bench_init's). */
+static float saved[QZ_PARAMS_MAX];
+static int saves;
+static int keep_saved(void *ctx, const float *values, size_t n)
+{
+    (void)ctx;
+    memcpy(saved, values, n * sizeof *values);
+    saves++;
+    return 0;
+}
+
+/* The accelerometer counts of a board at rest rolled 2 deg and pitched 1 deg on a level airframe. */
+static void tilt_board(Bench *bb)
+{
+    const double g = 9.80665, phi = 2.0 * 3.14159265358979 / 180.0, theta = phi / 2.0;
+    bb->acc_counts[0] = bench_acc_counts((float)(g * sin(theta)));
+    bb->acc_counts[1] = bench_acc_counts((float)(-g * sin(phi) * cos(theta)));
+    bb->acc_counts[2] = bench_acc_counts((float)(-g * cos(phi) * cos(theta)));
+}
+
+static void level_calibration_stores_the_board_tilt(void)
+{
+    const QzParamStore store = {NULL, bench_paper_rate_load, keep_saved};
+    bench_init_store(&b, &store);
+    saves = 0;
+    /* Exact gyro counts: the bench's dither of one count every other tick swings the estimate by
+     * 1.4e-3 rad per tick, which would blur the level check below by as much. */
+    b.no_dither = true;
+    tilt_board(&b);
+    gcs_heartbeat(&b);
+    gcs_command(&b, MAV_CMD_PREFLIGHT_CALIBRATION, 0, 0, 0, 0, 2, 0, 0);
+    bench_tick(&b);
+    QZ_CHECK(bench_ack(&b, MAV_CMD_PREFLIGHT_CALIBRATION) == MAV_RESULT_TEMPORARILY_REJECTED);
+    QZ_CHECK(bench_said(&b, "keep the vehicle still and level")); /* not converged yet */
+    bench_run_linked(&b, 600); /* 60 s: the estimator and its rest bias settled (test_vehicle_level.c) */
+    gcs_command(&b, MAV_CMD_PREFLIGHT_CALIBRATION, 0, 0, 0, 0, 2, 0, 0);
+    bench_tick(&b);
+    QZ_CHECK(bench_ack(&b, MAV_CMD_PREFLIGHT_CALIBRATION) == MAV_RESULT_ACCEPTED);
+    QZ_CHECK(bench_said(&b, "Level calibration done: roll 2."));
+    const int roll = qz_params_find("CAL_LEVEL_ROLL"), pitch = qz_params_find("CAL_LEVEL_PITCH");
+    /* The board's tilt within the accelerometer's quantisation (half a count is 0.31 deg here). */
+    QZ_CHECK_NEAR((double)b.node.params.value[roll], 2.0 * 3.14159265358979 / 180.0, 0.0076);
+    QZ_CHECK_NEAR((double)b.node.params.value[pitch], 3.14159265358979 / 180.0, 0.0095);
+    QZ_CHECK(saves == 1 && saved[roll] == b.node.params.value[roll] && saved[pitch] == b.node.params.value[pitch]);
+    QZ_CHECK(b.node.vehicle.settings.level_rad[0] == b.node.params.value[roll]);
+    QZ_CHECK(b.node.vehicle.settings.level_rad[1] == b.node.params.value[pitch]);
+    bench_run_linked(&b, 600); /* the vehicle restarted in the new frame: settled again, level */
+    QzEuler e = qz_quat_to_euler(b.out.vehicle.q);
+    QZ_CHECK_NEAR((double)e.phi, 0.0, 1e-3);
+    QZ_CHECK_NEAR((double)e.theta, 0.0, 1e-3);
+}
+
+static void level_calibration_is_refused_armed_in_a_motor_test_or_mixed(void)
+{
+    bench_init(&b);
+    bench_arm(&b);
+    QZ_CHECK(b.out.vehicle.armed);
+    gcs_heartbeat(&b);
+    gcs_command(&b, MAV_CMD_PREFLIGHT_CALIBRATION, 0, 0, 0, 0, 2, 0, 0);
+    bench_tick(&b);
+    QZ_CHECK(bench_ack(&b, MAV_CMD_PREFLIGHT_CALIBRATION) == MAV_RESULT_TEMPORARILY_REJECTED);
+    QZ_CHECK(bench_said(&b, "Level calibration refused: armed"));
+    bench_init(&b);
+    bench_settle(&b);
+    gcs_heartbeat(&b);
+    gcs_command(&b, MAV_CMD_DO_MOTOR_TEST, 1, MOTOR_TEST_THROTTLE_PERCENT, 10, 2, 0, 0, 0);
+    bench_tick(&b);
+    gcs_heartbeat(&b);
+    gcs_command(&b, MAV_CMD_PREFLIGHT_CALIBRATION, 0, 0, 0, 0, 2, 0, 0);
+    bench_tick(&b);
+    QZ_CHECK(bench_ack(&b, MAV_CMD_PREFLIGHT_CALIBRATION) == MAV_RESULT_TEMPORARILY_REJECTED);
+    QZ_CHECK(bench_said(&b, "motor test"));
+    /* Gyro and level in one command, or another param5, is not a calibration the node runs. */
+    const float mixed[2][2] = {{1.0f, 2.0f}, {0.0f, 3.0f}};
+    for (int k = 0; k < 2; k++) {
+        gcs_command(&b, MAV_CMD_PREFLIGHT_CALIBRATION, mixed[k][0], 0, 0, 0, mixed[k][1], 0, 0);
+        bench_tick(&b);
+        QZ_CHECK(bench_ack(&b, MAV_CMD_PREFLIGHT_CALIBRATION) == MAV_RESULT_UNSUPPORTED);
+    }
+    QZ_CHECK(b.node.params.value[qz_params_find("CAL_LEVEL_ROLL")] == 0.0f);
+}
+
 int main(void)
 {
     QZ_RUN(motor_test_drives_one_motor_capped_and_timed);
@@ -185,5 +267,7 @@ int main(void)
     QZ_RUN(unknown_commands_are_unsupported_and_acks_go_to_the_sender);
     QZ_RUN(missions_are_empty_and_ftp_is_refused_at_once);
     QZ_RUN(message_interval_sets_the_stream_rate);
+    QZ_RUN(level_calibration_stores_the_board_tilt);
+    QZ_RUN(level_calibration_is_refused_armed_in_a_motor_test_or_mixed);
     QZ_TEST_EXIT();
 }

@@ -65,6 +65,10 @@ typedef struct {
     float battery_ref_v;          /* closed-loop modes scale the motor throttles by battery_ref_v / the
                                      measured pack voltage (motor speed ~ Kv * V * throttle), so a
                                      sagging pack gives the same thrust; 0: off, V */
+    float level_rad[2];           /* board level: roll, pitch of the sensor board relative to the
+                                     airframe (3-2-1, no yaw), rad, |angle| <= QZ_LEVEL_MAX_RAD; both
+                                     gyro and accelerometer are rotated into the airframe by it
+                                     (qz_vehicle_level_offsets measures it; docs/calibration.md) */
 } QzVehicleSettings;
 
 typedef struct {
@@ -146,6 +150,8 @@ typedef struct {
     uint64_t last_time_us;
     bool has_time;
     bool armed;
+    bool level_on;                /* settings.level_rad is not zero: the sensors are rotated ... */
+    QzMat3 level_rot;             /* ... by this board-to-airframe matrix */
 } QzVehicle;
 
 /* A gyro whose counts do not change on any axis for this long, and for this many samples, is stuck:
@@ -153,6 +159,10 @@ typedef struct {
  * paper's 10 Hz a quiet sensor's counts may repeat for seconds, so both must hold. */
 #define QZ_GYRO_STUCK_MS 500
 #define QZ_GYRO_STUCK_SAMPLES 250
+
+/* The largest board-level angle, rad (20 deg): a board mounted further off is a mounting error,
+ * not a calibration (the estimator's rest detector and the ranges assume a roughly level board). */
+#define QZ_LEVEL_MAX_RAD 0.35f
 
 /* The paper's vehicle: GAUI 330X, its gyros and ESCs, a 1 kHz loop (the paper's 10 Hz is
  * imu_rate_hz = 10), estimator and controller every tick, Quetzal's estimator (the paper's RK4 with
@@ -177,5 +187,21 @@ QzStatus qz_step(QzVehicle *vehicle, const QzVehicleInputs *in, QzVehicleOutputs
  * armed, the motor index is out of range or the throttle is not finite.
  */
 QzStatus qz_vehicle_motor_test(const QzVehicle *vehicle, int motor, float throttle, QzVehicleOutputs *out);
+
+/*
+ * The board-to-airframe rotation matrix of level_rad (roll, pitch), so that
+ * v_airframe = *out v_board. QZ_ERR_ARG (out untouched) unless both angles are finite and within
+ * QZ_LEVEL_MAX_RAD.
+ */
+QzStatus qz_vehicle_level_rotation(const float level_rad[2], QzMat3 *out);
+
+/*
+ * The level_rad that would make the current estimate level ("level horizon"): the roll and pitch
+ * of the sensor board's own attitude, composed exactly with the level_rad in use, so applying the
+ * result and letting the estimator settle again gives roll = pitch = 0 (heading is kept).
+ * QZ_ERR_ARG (out untouched) unless Quetzal's estimator is converged and at rest, the vehicle is
+ * disarmed and the result is within QZ_LEVEL_MAX_RAD.
+ */
+QzStatus qz_vehicle_level_offsets(const QzVehicle *vehicle, float out_rad[2]);
 
 #endif

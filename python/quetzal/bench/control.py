@@ -12,8 +12,9 @@ Every case is one ``qs_run`` of the real vehicle tick at 1 kHz with the paper's 
 * impulse: a 0.05 N*m roll torque for 0.1 s while holding level; the time until the attitude is back
   within 2 deg of the trim and stays there;
 * hover: free flight on a 1 m tether (slack in hover), STABILIZED at hover throttle; tilt RMS over
-  the last 10 s, with the accelerometer as the firmware assumes it (uncalibrated) and after
-  ``quetzal calibrate acc`` on six simulated rest positions (the same simulated sensor).
+  the last 10 s, with the accelerometer as the firmware assumes it (uncalibrated), after
+  ``quetzal calibrate acc`` on six simulated rest positions (the same simulated sensor), and after the
+  firmware's board-level calibration (``level_rad`` from LEVEL_REST_S still on the ground).
 Each is run per ESC output (the paper's 50 Hz PWM, 400 Hz PWM, OneShot125 once per tick); figures
 for reading, never asserted. The steps are run with SEEDS noise seeds because the sensor noise alone
 moves a single run by 0.1-0.17 deg (docs/control.md), about the 2 % band of a 10 deg step; the
@@ -33,6 +34,7 @@ TARGETS = {"rise_s": 0.15, "overshoot_pct": 10.0, "settle_s": 0.4, "ss_error_deg
 ESC_CASES = {"PWM 50 Hz (paper)": {"protocol": "pwm", "rate_hz": 50.0}, "PWM 400 Hz": {"protocol": "pwm400"},
              "OneShot125, 1 kHz": {"protocol": "oneshot125"}}
 STEP_DEG = 10.0
+LEVEL_REST_S = 20.0  # still before the level calibration: the rest bias estimate has settled (docs/calibration.md)
 T_ARM, T_THROTTLE, T_STEP, T_END = 7.0, 7.2, 10.0, 13.0
 PAPER_GYRO = {"m": [0.64, 0.63, 0.627], "b": [0.273, -0.090, 9.045]}
 SEEDS = (11, 12, 13, 14, 15)
@@ -89,11 +91,12 @@ class ControlBench:
 
 
 def _scenario(esc: dict, script: list, mount: dict, duration_s: float, throttle: float = 0.35, acc: dict | None = None,
-              seed: int = 11, airframe: dict | None = None, firmware: dict | None = None, log_rate_hz: float = 1000.0):
+              seed: int = 11, airframe: dict | None = None, firmware: dict | None = None, log_rate_hz: float = 1000.0,
+              fly: bool = True):
     from quetzal.sim.scenario import parse_scenario
 
     base = [{"t_s": 0.5, "cmd": "mode", "mode": "stabilized"}, {"t_s": T_ARM, "cmd": "arm"},
-            {"t_s": T_THROTTLE, "cmd": "throttle", "value": throttle}]
+            {"t_s": T_THROTTLE, "cmd": "throttle", "value": throttle}] if fly else []
     return parse_scenario({
         "scenario": {"name": "bench-control", "duration_s": duration_s, "seed": seed, "log_rate_hz": log_rate_hz},
         "airframe": {"esc_start_duty_pct": 5.2, "esc_full_duty_pct": 7.6, **(airframe or {})},
@@ -189,10 +192,41 @@ def acc_calibration() -> dict:
     return {"cal_matrix": [list(map(float, row)) for row in matrix], "cal_bias": [float(b) for b in bias]}
 
 
-def hover(esc_name: str, esc: dict, acc: dict | None = None) -> Hover:
+def level_offsets(sc, log) -> tuple[float, float]:
+    """The firmware's own level calibration (qz_vehicle_level_offsets) at the end of a rest run: the run's
+    logged ADC counts (every tick: log_rate_hz = the firmware rate) replayed through a fresh QzVehicle with the
+    scenario's settings, which is the lockstep run's firmware state, then the offsets in rad (roll, pitch)."""
+    from quetzal.core import ffi, lib
+    from quetzal.sim import structs
+
+    v, out, inp = ffi.new("QzVehicle *"), ffi.new("QzVehicleOutputs *"), ffi.new("QzVehicleInputs *")
+    if lib.qz_vehicle_init(v, ffi.new("QzVehicleSettings *", structs.firmware_settings(sc))) != lib.QZ_OK:
+        raise RuntimeError("level calibration: the firmware refuses the scenario's settings")
+    inp.link_ok, inp.battery_v = True, float("nan")
+    for t_us, gyro, acc in zip(np.rint(np.asarray(log.t) * 1e6).astype(np.uint64), np.asarray(log.gyro_raw),
+                               np.asarray(log.acc_raw)):
+        inp.time_us, inp.gyro_counts, inp.acc_counts = int(t_us), gyro.tolist(), acc.tolist()
+        lib.qz_step(v, inp, out)
+    off = ffi.new("float[2]")
+    if lib.qz_vehicle_level_offsets(v, off) != lib.QZ_OK:
+        raise RuntimeError("level calibration refused: the estimator is not settled at rest")
+    return float(off[0]), float(off[1])
+
+
+def level_calibration(esc: dict, rest_s: float = LEVEL_REST_S) -> list[float]:
+    """[firmware] level_rad: the vehicle still on the ground under its tether for rest_s, then the level
+    calibration, as `PREFLIGHT_CALIBRATION` param5 = 2 runs it (docs/calibration.md, "Board level")."""
     from quetzal import sim
 
-    log = sim.run(_scenario(esc, [], {"kind": "tether", "tether_length_m": 1.0}, 30.0, throttle=0.30, acc=acc))
+    sc = _scenario(esc, [], {"kind": "tether", "tether_length_m": 1.0}, rest_s, fly=False)
+    return list(level_offsets(sc, sim.run(sc)))
+
+
+def hover(esc_name: str, esc: dict, acc: dict | None = None, level_rad: list | None = None) -> Hover:
+    from quetzal import sim
+
+    log = sim.run(_scenario(esc, [], {"kind": "tether", "tether_length_m": 1.0}, 30.0, throttle=0.30, acc=acc,
+                            firmware={"level_rad": level_rad} if level_rad is not None else None))
     t, q = np.asarray(log.t), np.asarray(log.q)
     last = t >= t[-1] - 10.0
     def tilt(qq):
@@ -237,6 +271,8 @@ def run() -> ControlBench:
     acc = acc_calibration()
     for name, esc in ESC_CASES.items():
         ho.append(hover(f"{name}, acc calibrated", esc, acc))
+    for name, esc in ESC_CASES.items():
+        ho.append(hover(f"{name}, level calibrated", esc, level_rad=level_calibration(esc)))
     name = "PWM 400 Hz"
     dr = [drain(name, ESC_CASES[name], acc, c) for c in (True, False)]
     return ControlBench(tuple(st), tuple(im), tuple(ho), tuple(dr), TARGETS)

@@ -123,6 +123,7 @@ FIRMWARE = table(
     integer("timer_clock_hz", 1, 2**32 - 1),
     integer("timer_max_counts", 0, 2**32 - 1),
     nonneg("battery_ref_v", high=100.0),
+    Key("level_rad", (2,), -0.35, 0.35),  # QZ_LEVEL_MAX_RAD: roll, pitch of the board on the airframe
 )
 ATTITUDE = table(positive("step_s", high=10.0), choice("rates", hold=0, linear=1), positive("max_dt_s"))
 ESC = table(
