@@ -19,7 +19,7 @@ import re
 import tomllib
 from pathlib import Path
 
-from quetzal.sim.scenario import Scenario, ScenarioError, load_scenario, parse_scenario
+from quetzal.sim.scenario import Scenario, ScenarioError, load_scenario, parse_scenario, read_scenario_file
 from quetzal.sim.schema import describe
 
 __all__ = ["parse_assignment", "apply_assignments", "load_scenario_for_run"]
@@ -113,12 +113,7 @@ def load_scenario_for_run(path, params=None, assignments: tuple = ()) -> Scenari
         return load_scenario(path)
     parsed = [parse_assignment(a) for a in assignments]  # a typo fails before the file is read
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ScenarioError(str(path), "file", f"cannot read it: {getattr(exc, 'strerror', None) or exc}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(str(path), "TOML", str(exc)) from None
+    _, data = read_scenario_file(path)
     source = str(path)
     if params:
         from quetzal.sim.params_merge import merge_params, read_params

@@ -102,18 +102,24 @@ class Scenario:
     text: str = ""
 
 
-def load_scenario(path) -> Scenario:
-    """Reads and checks a scenario file; ScenarioError (a ValueError) on any problem."""
+def read_scenario_file(path) -> tuple[str, dict]:
+    """A scenario file's text and its TOML as a dict, unchecked; ScenarioError naming the file if it
+    cannot be read or is not TOML."""
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise ScenarioError(str(path), "file", f"cannot read it: {getattr(exc, 'strerror', None) or exc}") from None
     try:
-        data = tomllib.loads(text)
+        return text, tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(str(path), "TOML", str(exc)) from None
-    return parse_scenario(data, str(path), text=text, default_name=path.stem)
+
+
+def load_scenario(path) -> Scenario:
+    """Reads and checks a scenario file; ScenarioError (a ValueError) on any problem."""
+    text, data = read_scenario_file(path)
+    return parse_scenario(data, str(path), text=text, default_name=Path(path).stem)
 
 
 def parse_scenario(data: dict, source: str = "scenario", text: str | None = None,
