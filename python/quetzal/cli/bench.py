@@ -25,6 +25,13 @@ def register(sub) -> None:
     _add_bench_control(benches)
 
 
+def _bench_parser(sub, name: str, **texts):
+    """One bench's parser, with the --json option every bench has."""
+    p = sub.add_parser(name, **texts)
+    p.add_argument("--json", metavar="FILE", help="also write the results as JSON to FILE ('-' for stdout only)")
+    return p
+
+
 def _report(result, format_result, json_arg: str | None) -> None:
     """A bench's output: its table (format_result(result, text_table)), or its JSON on stdout with
     ``--json -``; ``--json FILE`` also writes the JSON."""
@@ -42,15 +49,14 @@ def _report(result, format_result, json_arg: str | None) -> None:
 
 
 def _add_bench_core(sub) -> None:
-    p = sub.add_parser(
-        "core", help="the C core's kinematics and RK4 against scipy and plain Python; ARM code size",
+    p = _bench_parser(
+        sub, "core", help="the C core's kinematics and RK4 against scipy and plain Python; ARM code size",
         description="Times quetzal.kinematics (dcm, euler_to_quat, quat_to_euler) against "
                     "scipy.spatial.transform.Rotation on the same random angles, and the paper's RK4 "
                     "integrator (quetzal.attitude, method 'paper') against a plain Python RK4 of (1.9) on "
                     "the same gyro log. Best of --repeats runs, time.perf_counter. With --arm-build, also "
                     "reports the core's Cortex-M4 code size from arm-none-eabi-size.")
     p.add_argument("--arm-build", metavar="DIR", help="an ARM build directory holding libquetzal_core.a")
-    p.add_argument("--json", metavar="FILE", help="also write the results as JSON to FILE ('-' for stdout only)")
     p.add_argument("--angles", type=_count(10, 10_000_000), default=100_000, help="angle sets (default: %(default)s)")
     p.add_argument("--samples", type=_count(10, 10_000_000), default=20_000,
                    help="gyro samples for the RK4 (default: %(default)s)")
@@ -73,14 +79,13 @@ def _run_bench_core(args) -> int:
 
 
 def _add_bench_sim(sub) -> None:
-    p = sub.add_parser(
-        "sim", help="the lockstep simulator's loop speed against RotorPy; a dynamics cross-check",
+    p = _bench_parser(
+        sub, "sim", help="the lockstep simulator's loop speed against RotorPy; a dynamics cross-check",
         description="Times one qs_run of a tethered hover (1 ms plant step + IMU sample + firmware tick at "
                     "1 kHz per loop step; best of --repeats, time.perf_counter) against RotorPy's "
                     "Multirotor.step at 1 ms on the same airframe, and feeds one rotor-speed sequence to "
                     "both plants (drag and motor lag off) to report their position and attitude "
                     "divergence. Without rotorpy installed, its parts are skipped with a one-line note.")
-    p.add_argument("--json", metavar="FILE", help="also write the results as JSON to FILE ('-' for stdout only)")
     p.add_argument("--duration", metavar="S", type=_finite("the duration", 0.01, 3600.0), default=60.0,
                    help="simulated seconds of the timed qs_run (default: %(default)s, 60,000 loop steps)")
     p.add_argument("--repeats", type=_count(1, 100), default=9, help="repeats, best kept (default: %(default)s)")
@@ -105,8 +110,8 @@ def _run_bench_sim(args) -> int:
 
 
 def _add_bench_attitude(sub) -> None:
-    p = sub.add_parser(
-        "attitude", help="Quetzal's attitude estimator against VQF, Fusion and the paper's method on BROAD",
+    p = _bench_parser(
+        sub, "attitude", help="Quetzal's attitude estimator against VQF, Fusion and the paper's method on BROAD",
         description="Runs every BROAD trial (.mat) in --data through Quetzal's estimator (defaults, and "
                     "with latency_s set to the delay measured against the trial's optical reference), "
                     "VQF 6D, Fusion (imufusion) and the paper's gyro-only integrator at the data rate and "
@@ -116,7 +121,6 @@ def _add_bench_attitude(sub) -> None:
                     "issue 3. Without vqf or imufusion installed their rows are skipped with a note. "
                     "Data: BROAD, Laidig et al., Data 6(7):72, 2021, CC BY 4.0.")
     p.add_argument("--data", metavar="DIR", required=True, help="folder of BROAD .mat trials")
-    p.add_argument("--json", metavar="FILE", help="also write the results as JSON to FILE ('-' for stdout only)")
     p.add_argument("--plot", metavar="FILE", help="write a PNG of the errors and costs to FILE")
     p.add_argument("--repeats", type=_count(1, 100), default=3, help="repeats, best kept (default: %(default)s)")
     p.set_defaults(run=_run_bench_attitude)
@@ -161,15 +165,14 @@ def _run_bench_attitude(args) -> int:
 
 
 def _add_bench_calib(sub) -> None:
-    p = sub.add_parser(
-        "calib", help="the gyro calibration's accuracy on simulated rate-table runs, next to imucal",
+    p = _bench_parser(
+        sub, "calib", help="the gyro calibration's accuracy on simulated rate-table runs, next to imucal",
         description="Simulates --seeds x six rate-table runs (mounting x, -x, y, -y, z, -z; the --protocol's "
                     "plateaus for 30 s apiece; 10-bit ADC, default noise, 400 Hz) of a gyro with known scale, bias "
                     "and misalignment, fits Quetzal's full model and imucal's TurntableCalibration to the same "
                     "samples, and reports the calibrated output's scale (%%), bias (deg/s) and misalignment (mrad) "
                     "errors against issue 5's targets; once with the default noise, once without the bias "
                     "random walk. Without imucal installed its rows are skipped with a note.")
-    p.add_argument("--json", metavar="FILE", help="also write the results as JSON to FILE ('-' for stdout only)")
     p.add_argument("--seeds", type=_count(1, 100), default=8, help="seeds per configuration (default: %(default)s)")
     p.add_argument("--protocol", choices=("recommended", "legacy"), default="recommended",
                    help="recommended: 0, +-150, +-300, +-600 deg/s with rest between (docs/calibration.md); legacy: "
@@ -192,13 +195,12 @@ def _run_bench_calib(args) -> int:
 
 
 def _add_bench_link(sub) -> None:
-    p = sub.add_parser(
-        "link", help="the SITL ground link: command-to-ESC latency, telemetry throughput at 57600 baud",
+    p = _bench_parser(
+        sub, "link", help="the SITL ground link: command-to-ESC latency, telemetry throughput at 57600 baud",
         description="Runs the SITL in this process: a pymavlink ground station sends MANUAL_CONTROL steps over "
                     "loopback UDP and the wall time to the first firmware tick with the new ESC pulse is "
                     "measured (10 Hz and 1 kHz firmware); then the telemetry received over the XBee-like "
                     "serial link at 57600 baud, default rates and every stream at 50 Hz.")
-    p.add_argument("--json", metavar="FILE", help="also write the results as JSON to FILE ('-' for stdout only)")
     p.add_argument("--steps", type=_count(3, 1000), default=20, help="throttle steps per rate (default: %(default)s)")
 
     def run(args) -> int:
@@ -211,12 +213,13 @@ def _add_bench_link(sub) -> None:
 
 
 def _add_bench_control(sub) -> None:
-    p = sub.add_parser(
-        "control", help="the closed loop in the lockstep simulator: steps, a torque impulse, tethered hover",
+    p = _bench_parser(
+        sub, "control", help="the closed loop in the lockstep simulator: steps, a torque impulse, tethered hover",
         description="STABILIZED at 1 kHz with the paper's calibrated gyros: 10 deg roll and pitch steps on the "
                     "gimbal stand, a 0.05 N*m torque impulse of 0.1 s, and hover on a tether, per ESC output "
-                    "(50 Hz PWM, 400 Hz PWM, OneShot125), against issue 7's targets.")
-    p.add_argument("--json", metavar="FILE", help="also write the results as JSON to FILE ('-' for stdout only)")
+                    "(50 Hz PWM, 400 Hz PWM, OneShot125): uncalibrated, after the six-position accelerometer "
+                    "calibration and after the board-level calibration; then hover as a small pack drains, "
+                    "with and without BAT_V_REF sag compensation; against issue 7's targets.")
 
     def run(args) -> int:
         from quetzal.bench import control
