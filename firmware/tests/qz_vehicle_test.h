@@ -1,5 +1,5 @@
-/* Vehicle-test inputs shared by test_vehicle*.c: ADC counts of the default sensors, a still level
- * sample. */
+/* Vehicle-test helpers shared by test_vehicle*.c: ADC counts of the default sensors, a still level
+ * sample, the default vehicle at the paper's 10 Hz. */
 #ifndef QZ_VEHICLE_TEST_H
 #define QZ_VEHICLE_TEST_H
 
@@ -35,6 +35,15 @@ static inline QzVehicleInputs at_rest(uint64_t t_us)
     in.link_ok = true;       /* the ground station is there */
     in.battery_v = NAN;      /* not measured */
     return in;
+}
+
+/* The default vehicle at the paper's 100 ms acquisition period, for tests that step it (the default
+ * loop is 1 kHz). */
+static inline QzVehicleSettings paper_rate(void)
+{
+    QzVehicleSettings s = qz_vehicle_default_settings();
+    s.imu_rate_hz = 10.0f;
+    return s;
 }
 
 #endif

@@ -3,15 +3,6 @@
 
 #include <string.h>
 
-/* These tests step the paper's 100 ms acquisition period, so the vehicle is set to 10 Hz
- * (the default loop is 1 kHz). */
-static QzVehicleSettings paper_rate(void)
-{
-    QzVehicleSettings s = qz_vehicle_default_settings();
-    s.imu_rate_hz = 10.0f;
-    return s;
-}
-
 static QzVehicle make(void)
 {
     QzVehicleSettings s = paper_rate();

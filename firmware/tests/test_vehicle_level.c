@@ -11,13 +11,6 @@ static const double kRoll = 2.0 * DEG, kPitch = 1.0 * DEG;
 /* Half an accelerometer count in m/s^2: the most the ADC's rounding moves one axis. */
 static const double kHalfCount = 0.5 * 3.3 / 1023.0 / (0.3 / G);
 
-static QzVehicleSettings ten_hz(void)
-{
-    QzVehicleSettings s = qz_vehicle_default_settings();
-    s.imu_rate_hz = 10.0f;
-    return s;
-}
-
 /* Specific force at rest in the axes of a board at roll phi, pitch theta (3-2-1, no yaw): the
  * third column of R_phi R_theta times -g, written out. */
 static void board_force(double phi, double theta, double f[3])
@@ -64,7 +57,7 @@ static void counts_tilt(const QzVehicleInputs *in, double *phi, double *theta)
 
 static void offsets_are_the_board_tilt_and_leave_the_estimate_level(void)
 {
-    QzVehicleSettings s = ten_hz();
+    QzVehicleSettings s = paper_rate();
     QzVehicle v;
     QZ_CHECK(qz_vehicle_init(&v, &s) == QZ_OK);
     QzVehicleInputs in = tilted();
@@ -122,7 +115,7 @@ static void rotation_is_pitch_after_roll(void)
 
 static void settings_out_of_range_are_refused(void)
 {
-    QzVehicleSettings s = ten_hz();
+    QzVehicleSettings s = paper_rate();
     QzVehicle v;
     s.level_rad[0] = QZ_LEVEL_MAX_RAD;
     s.level_rad[1] = -QZ_LEVEL_MAX_RAD;
@@ -132,13 +125,13 @@ static void settings_out_of_range_are_refused(void)
     s.level_rad[0] = 0.0f;
     s.level_rad[1] = NAN;
     QZ_CHECK(qz_vehicle_init(&v, &s) == QZ_ERR_ARG);
-    s = ten_hz();
+    s = paper_rate();
     QZ_CHECK(qz_vehicle_init(&v, &s) == QZ_OK && !v.level_on);
 }
 
 static void refused_unless_settled_at_rest_with_the_estimator(void)
 {
-    QzVehicleSettings s = ten_hz();
+    QzVehicleSettings s = paper_rate();
     QzVehicle v;
     QzVehicleOutputs out;
     QZ_CHECK(qz_vehicle_init(&v, &s) == QZ_OK);
