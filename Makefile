@@ -65,8 +65,10 @@ bench: venv arm-build $(VENV)/.rotorpy $(VENV)/.attitude-peers $(VENV)/.imucal
 	mkdir -p out/bench
 	@if [ -d "$(BROAD)" ]; then \
 	    echo "$(VENV)/bin/quetzal bench attitude --data $(BROAD) --json out/bench/attitude.json --plot out/bench/attitude.png"; \
-	    $(VENV)/bin/quetzal bench attitude --data "$(BROAD)" --json out/bench/attitude.json --plot out/bench/attitude.png; \
-	else echo "skipping bench attitude: no BROAD trials at $(BROAD) (make bench BROAD=DIR)"; fi
+	    $(VENV)/bin/quetzal bench attitude --data "$(BROAD)" --json out/bench/attitude.json --plot out/bench/attitude.png && \
+	    echo "$(VENV)/bin/quetzal bench attitude-budget --data $(BROAD) --json out/bench/attitude-budget.json" && \
+	    $(VENV)/bin/quetzal bench attitude-budget --data "$(BROAD)" --json out/bench/attitude-budget.json; \
+	else echo "skipping bench attitude and attitude-budget: no BROAD trials at $(BROAD) (make bench BROAD=DIR)"; fi
 	$(VENV)/bin/quetzal bench calib --json out/bench/calib.json
 	$(VENV)/bin/quetzal bench link --json out/bench/link.json
 	$(VENV)/bin/quetzal bench control --json out/bench/control.json

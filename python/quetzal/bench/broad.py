@@ -38,6 +38,7 @@ class Trial:
     acc: np.ndarray       # (N, 3) m/s^2 specific force (+g on the up axis at rest)
     quat: np.ndarray      # (N, 4) reference, sensor-to-ENU; NaN rows where markers were occluded
     movement: np.ndarray  # (N,) bool: the motion phase the metrics are taken over
+    pos: np.ndarray | None = None  # (N, 3) reference position, m, earth frame (opt_pos; NaN when occluded)
 
 
 @dataclass(frozen=True)
@@ -95,7 +96,12 @@ def load_trial(path) -> Trial:
         raise BroadError(f"{path.name}: imu_gyr or imu_acc has non-finite samples")
     if not (movement & np.isfinite(quat).all(axis=1)).any():
         raise BroadError(f"{path.name}: no motion-phase sample has a reference quaternion")
-    return Trial(path.stem, rate, np.ascontiguousarray(gyr), np.ascontiguousarray(acc), quat, movement)
+    pos = None
+    if "opt_pos" in d:  # optional: only the error budget uses it
+        pos = np.asarray(d["opt_pos"], dtype=float)
+        if pos.shape != (n, 3):
+            raise BroadError(f"{path.name}: opt_pos has shape {pos.shape}, expected {(n, 3)}")
+    return Trial(path.stem, rate, np.ascontiguousarray(gyr), np.ascontiguousarray(acc), quat, movement, pos)
 
 
 # ---- quaternions -----------------------------------------------------------------------------

@@ -20,6 +20,7 @@ def register(sub) -> None:
     _add_bench_core(benches)
     _add_bench_sim(benches)
     _add_bench_attitude(benches)
+    _add_bench_attitude_budget(benches)
     _add_bench_calib(benches)
     _add_bench_link(benches)
     _add_bench_control(benches)
@@ -161,6 +162,34 @@ def _run_bench_attitude(args) -> int:
     if any(t.methods["quetzal"] is None for t in result.trials):
         print("quetzal: error: Quetzal's estimator failed on a trial (see the notes)", file=sys.stderr)
         return 1
+    return 0
+
+
+def _add_bench_attitude_budget(sub) -> None:
+    p = _bench_parser(
+        sub, "attitude-budget", help="what limits the attitude estimate on BROAD, measured against the reference",
+        description="For every BROAD trial (.mat) in --data: the gyro's and the accelerometer's delays against "
+                    "the optical reference, the gyro's scale and bias fitted to it, and Quetzal's inclination "
+                    "RMSE with one error source at a time replaced by the reference's own values (the delay "
+                    "compensated, the gyro calibrated, an ideal gyro at the IMU's time and at the reference's), "
+                    "and the reference itself at the IMU's delay. None of these runs is an estimator one could "
+                    "ship; together they bound what an IMU-only estimator can reach (docs/attitude-evaluation.md). "
+                    "Data: BROAD, Laidig et al., Data 6(7):72, 2021, CC BY 4.0.")
+    p.add_argument("--data", metavar="DIR", required=True, help="folder of BROAD .mat trials")
+    p.set_defaults(run=_run_bench_attitude_budget)
+
+
+def _run_bench_attitude_budget(args) -> int:
+    from quetzal.bench import attitude_budget, broad
+
+    _check_writable(args.json)
+    try:
+        trials = [broad.load_trial(f) for f in broad.find_trials(args.data)]
+        result = attitude_budget.run(
+            trials, data=args.data, progress=lambda name: print(f"quetzal bench attitude-budget: {name}", file=sys.stderr))
+    except broad.BroadError as exc:
+        raise UsageError(str(exc)) from None
+    _report(result, attitude_budget.format_result, args.json)
     return 0
 
 
