@@ -143,4 +143,25 @@ static inline void qs_quat_mul(const double a[4], const double b[4], double out[
     out[3] = z;
 }
 
+/* ---- shared by qs_plant_init.c and qs_plant.c (inline: the step calls them every time) ---- */
+/* e^(-t/tau) at t = h/2 and h: the motor lag over an internal step. */
+static inline void qs_lag_exact(double inv_tau, double h, double e[2])
+{
+    e[0] = exp(-0.5 * h * inv_tau);
+    e[1] = exp(-h * inv_tau);
+}
+
+/* The gimbal's centre of mass, position and velocity in NED, from the attitude and body rate. */
+static inline void qs_gimbal_com(const QsPlant *plant, const double q[4], const double om[3], double pos[3],
+                                 double vel[3])
+{
+    double r[3][3], v_body[3];
+    const double *rc = plant->mount.com_from_pivot_body_m;
+    qs_quat_to_mat(q, r);
+    qs_mat_vec(&r[0][0], rc, pos);
+    for (int i = 0; i < 3; i++) pos[i] += plant->mount.pivot_ned_m[i];
+    qs_cross(om, rc, v_body);
+    qs_mat_vec(&r[0][0], v_body, vel);
+}
+
 #endif
