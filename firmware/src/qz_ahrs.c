@@ -115,6 +115,8 @@ float qz_ahrs_tau_acc(const QzAhrs *a) { return a->settings.tau_acc_s * a->tau_r
 
 bool qz_ahrs_at_rest(const QzAhrs *a) { return a->rest_s >= a->settings.rest_time_s; }
 
+float qz_ahrs_still_s(const QzAhrs *a) { return a->rest_s; }
+
 bool qz_ahrs_converged(const QzAhrs *a) { return a->initialised && a->init_s >= 2.0f * a->settings.tau_acc_s; }
 
 void qz_ahrs_hold_rest(QzAhrs *ahrs)

@@ -35,9 +35,11 @@ QzStatus qz_vehicle_level_offsets(const QzVehicle *v, float out_rad[2])
 {
     /* Only a settled estimate of a still, disarmed vehicle says where the board's vertical is: a
      * moving one's low-passed accelerometer still carries the motion, and the paper's gyro-only
-     * integrator has no vertical at all. */
+     * integrator has no vertical at all. Still for 3 tau_acc, not just at rest: the low-pass carries
+     * the linear accelerations of a vehicle being set down for a few time constants (a 0.75 m slide
+     * still tilts it by 0.16 deg 4 s later, by 0.03 deg after 3 tau_acc: test_vehicle_level.c). */
     if (v->armed || v->settings.estimator != QZ_ESTIMATOR_QUETZAL || !qz_ahrs_converged(&v->ahrs) ||
-        !qz_ahrs_at_rest(&v->ahrs)) {
+        !qz_ahrs_at_rest(&v->ahrs) || qz_ahrs_still_s(&v->ahrs) < 3.0f * v->ahrs.settings.tau_acc_s) {
         return QZ_ERR_ARG;
     }
     /* The estimate is of the airframe as the current level defines it; the board's own attitude is

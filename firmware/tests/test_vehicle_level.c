@@ -165,11 +165,51 @@ static void refused_unless_settled_at_rest_with_the_estimator(void)
     QZ_CHECK(off[0] == 7.0f && off[1] == 7.0f); /* untouched */
 }
 
+/* A vehicle slid into place: the rest detector holds again after rest_time_s, but the
+ * accelerometer low-pass still carries the slide's linear accelerations (0.65 deg of tilt error
+ * right after it, 0.16 deg four seconds later), so the level waits for 3 tau_acc of stillness. */
+static void waits_three_time_constants_after_being_moved(void)
+{
+    QzVehicleSettings s = paper_rate();
+    QzVehicle v;
+    QzVehicleOutputs out;
+    QZ_CHECK(qz_vehicle_init(&v, &s) == QZ_OK);
+    QzVehicleInputs in = tilted();
+    settle(&v, &in, &out);
+    double phi_q, theta_q;
+    counts_tilt(&in, &phi_q, &theta_q);
+    QzVehicleInputs slide = in;
+    double f[3];
+    board_force(kRoll, kPitch, f);
+    for (int k = 0; k < 10; k++) { /* 0.75 m forward: 3 m/s^2 for 0.5 s, then braked as hard */
+        slide.acc_counts[0] = acc_counts((float)(f[0] + (k < 5 ? 3.0 : -3.0)));
+        slide.time_us = in.time_us;
+        qz_step(&v, &slide, &out);
+        in.time_us += 100000u;
+    }
+    float off[2];
+    double still = 0.0, peak = 0.0;
+    bool refused_at_rest = false;
+    while (qz_vehicle_level_offsets(&v, off) != QZ_OK && still < 30.0) {
+        refused_at_rest |= out.at_rest;
+        qz_step(&v, &in, &out);
+        in.time_us += 100000u;
+        still += 0.1;
+        peak = fmax(peak, fabs((double)qz_quat_to_euler(out.q).theta - theta_q));
+    }
+    double err = fabs((double)off[1] - theta_q);
+    printf("  level after %.1f s still: %.4f deg off (%.3f deg at worst while waiting)\n", still, err / DEG, peak / DEG);
+    QZ_CHECK(refused_at_rest);
+    QZ_CHECK(still >= 3.0 * (double)s.ahrs.tau_acc_s && still < 3.0 * (double)s.ahrs.tau_acc_s + 1.0);
+    QZ_CHECK(err < 0.03 * DEG && peak > 5.0 * err);
+}
+
 int main(void)
 {
     QZ_RUN(offsets_are_the_board_tilt_and_leave_the_estimate_level);
     QZ_RUN(rotation_is_pitch_after_roll);
     QZ_RUN(settings_out_of_range_are_refused);
     QZ_RUN(refused_unless_settled_at_rest_with_the_estimator);
+    QZ_RUN(waits_three_time_constants_after_being_moved);
     QZ_TEST_EXIT();
 }

@@ -120,6 +120,9 @@ void qz_ahrs_hold_rest(QzAhrs *ahrs);
 /* True while the rest detector holds. */
 bool qz_ahrs_at_rest(const QzAhrs *ahrs);
 
+/* How long the rest criteria have held, s (0 while the sensor moves). */
+float qz_ahrs_still_s(const QzAhrs *ahrs);
+
 /* The accelerometer low-pass's time constant in use, s: tau_acc_s, shortened by fast horizontal
  * rotation when tau_rate_ref_rad_s > 0. */
 float qz_ahrs_tau_acc(const QzAhrs *ahrs);

@@ -199,8 +199,8 @@ QzStatus qz_vehicle_level_rotation(const float level_rad[2], QzMat3 *out);
  * The level_rad that would make the current estimate level ("level horizon"): the roll and pitch
  * of the sensor board's own attitude, composed exactly with the level_rad in use, so applying the
  * result and letting the estimator settle again gives roll = pitch = 0 (heading is kept).
- * QZ_ERR_ARG (out untouched) unless Quetzal's estimator is converged and at rest, the vehicle is
- * disarmed and the result is within QZ_LEVEL_MAX_RAD.
+ * QZ_ERR_ARG (out untouched) unless Quetzal's estimator is converged and has been still for
+ * 3 tau_acc_s, the vehicle is disarmed and the result is within QZ_LEVEL_MAX_RAD.
  */
 QzStatus qz_vehicle_level_offsets(const QzVehicle *vehicle, float out_rad[2]);
 
