@@ -193,7 +193,10 @@ def trial_budget(trial: broad.Trial) -> TrialBudget:
     # The integrator takes a gyro sample for the mean rate over the period it ends, so its attitude
     # lags the rate that sample is centred on by half a period less (as bench attitude's latency row).
     lag = gyro_delay - 0.5 / trial.rate_hz
-    acc_delay = accelerometer_delay(trial) if trial.pos is not None else math.nan
+    try:  # only reported: a trial without usable positions still has the rest of its budget
+        acc_delay = accelerometer_delay(trial)
+    except broad.BroadError:
+        acc_delay = math.nan
     a, b = fit_gyro(trial, gyro_delay)
     calibrated = (trial.gyr - b) @ np.linalg.inv(a).T
     # The ideal gyro: the reference's own rates, and the calibrated gyro where markers were occluded.
