@@ -85,6 +85,9 @@ void qz_node_params_load(QzNode *n)
     QzLinkState *l = qz_node_link(n);
     float values[QZ_PARAMS_MAX];
     size_t count = qz_params_count();
+    /* Prefilled with the live (default) set, so a by-name store (qz_params_image_read) that leaves
+     * the parameters its saved set lacks alone returns count and still loads a whole, right set. */
+    memcpy(values, n->params.value, count * sizeof *values);
     int got = n->store.load(n->store.ctx, values, count);
     if (got < 0) {
         qz_link_text(l, MAV_SEVERITY_WARNING, "Params: the store failed to load; defaults in use");

@@ -80,8 +80,9 @@ QzStatus qz_params_apply(const QzParams *params, QzVehicleSettings *vehicle, QzL
 
 /*
  * The port's persistence (flash on a board, an atomically written file in the SITL).
- * load fills values[0..n) with the saved set and returns the number of values loaded (0: none
- * saved, the defaults stay; a negative value: the store failed). save writes the whole set and
+ * load gets values[0..n) filled with the live (default) set, fills in the saved set and returns
+ * the number of values loaded (0: none saved, the defaults stay; a negative value: the store
+ * failed); a flash store does it by name with qz_params_image_read below. save writes the whole set and
  * returns 0 on success. Either pointer may be NULL.
  */
 typedef struct {
@@ -89,5 +90,43 @@ typedef struct {
     int (*load)(void *ctx, float *values, size_t n);
     int (*save)(void *ctx, const float *values, size_t n);
 } QzParamStore;
+
+/*
+ * A by-name, checksummed image of a parameter set, for a store that keeps raw bytes (a flash
+ * page): a firmware whose table gained, lost or reordered parameters still loads each saved value
+ * into the parameter of the same name. Layout (docs/parameters.md), every number little-endian:
+ *   0  "QZPI"   4  version (QZ_PARAMS_IMAGE_VERSION)   5  reserved, 0   6  record count (u16)
+ *   8  records: name (QZ_PARAM_NAME_LEN bytes, NUL-padded), value (IEEE-754 float32)
+ *   then the CRC-32 (zlib's: reflected 0x04C11DB7, init and xorout 0xFFFFFFFF) of all before it.
+ */
+#define QZ_PARAMS_IMAGE_MAGIC 0x49505A51   /* "QZPI" read as a little-endian u32 */
+#define QZ_PARAMS_IMAGE_VERSION 1
+#define QZ_PARAMS_IMAGE_HEADER 8
+#define QZ_PARAMS_IMAGE_RECORD 20
+#define QZ_PARAMS_IMAGE_CRC 4
+
+/* What qz_params_image_read did with a valid image. */
+typedef struct {
+    uint16_t loaded;              /* records whose value was taken */
+    uint16_t unknown;             /* records with a name this firmware does not have */
+    uint16_t rejected;            /* known names whose value failed qz_params_set's checks, or
+                                     a second record of a name already seen */
+    uint16_t missing;             /* table parameters the image does not carry (values kept) */
+} QzParamsImageReport;
+
+/* Bytes an image of the current table takes. */
+size_t qz_params_image_size(void);
+
+/* Writes values[0..n) (n == qz_params_count()) as an image into buf and its length into *len.
+ * QZ_ERR_ARG, nothing written, when an argument is NULL, n is wrong or cap < qz_params_image_size(). */
+QzStatus qz_params_image_write(const float *values, size_t n, uint8_t *buf, size_t cap, size_t *len);
+
+/* Reads an image from buf (len may run past it: the rest of a flash page is ignored) into
+ * values[0..n) (n == qz_params_count()), matching records by name. QZ_ERR_ARG with values and
+ * *report untouched for a bad argument, or a wrong magic, version, length or CRC (a torn or
+ * erased page: nothing saved). Otherwise each value that passes qz_params_set's checks is taken;
+ * every other parameter keeps what values[] held, so pass the defaults in. report may be NULL. */
+QzStatus qz_params_image_read(const uint8_t *buf, size_t len, float *values, size_t n,
+                              QzParamsImageReport *report);
 
 #endif
