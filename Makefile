@@ -15,7 +15,7 @@ export QZ_BROAD_DIR ?= $(abspath $(BROAD))
 CORE_SOURCES := $(wildcard firmware/include/quetzal/*.h firmware/src/*.c firmware/src/*.h sim/include/qzsim/*.h sim/src/*.c sim/src/*.h tools/mavgen.py)
 PY_SOURCES   := pyproject.toml setup.py $(wildcard python/quetzal/*.py python/quetzal/*/*.py)
 
-.PHONY: demo calibrated-demo test bench deps venv c-test arm-test py-test clean
+.PHONY: demo calibrated-demo test bench deps venv c-test arm-test qemu-flight py-test clean
 
 # The paper's workflow: its numbers, then its experiments on the virtual test stand.
 PAPER_SCENARIOS := paper-rate-table paper-verification paper-open-loop-stand
@@ -123,8 +123,20 @@ arm-test: arm-build
 	tools/check-arm-objects.sh $(BUILD)/arm
 	ctest --test-dir $(BUILD)/arm --output-on-failure
 
-py-test: venv $(VENV)/.mavproxy
-	$(PY) -m pytest -q python/tests
+# The whole flight firmware on the emulated board, MAVLink on TCP port QEMU_FLIGHT_PORT (connect
+# QGroundControl or `mavproxy.py --master tcp:127.0.0.1:5760`); parameters persist in
+# QEMU_FLIGHT_PARAMS. Runs until Ctrl-C.
+QEMU_FLIGHT_PORT   ?= 5760
+QEMU_FLIGHT_PARAMS ?= out/qemu-flight/params.bin
+qemu-flight: arm-build
+	mkdir -p $(dir $(QEMU_FLIGHT_PARAMS))
+	firmware/port/qemu-m4/run-flight.sh --tcp $(QEMU_FLIGHT_PORT) --params $(QEMU_FLIGHT_PARAMS) \
+	    $(BUILD)/arm/qz_flight_qemu.elf
+
+# QZ_REQUIRE_ARM=1: the tests of the ARM image under QEMU (test_qemu_flight.py) fail instead of
+# skipping when the image or QEMU is missing, so a broken ARM build cannot pass unnoticed.
+py-test: venv arm-build $(VENV)/.mavproxy
+	QZ_REQUIRE_ARM=1 $(PY) -m pytest -q python/tests
 
 # MAVProxy is only the SITL tests' third-party ground station, so only the tests install it.
 $(VENV)/.mavproxy: $(VENV)/.installed

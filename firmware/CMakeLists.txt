@@ -82,6 +82,14 @@ if(CMAKE_CROSSCOMPILING)
     target_link_libraries(bench_m4 PRIVATE quetzal_core m qz_qemu_m4)
     set_property(TARGET bench_m4 APPEND PROPERTY LINK_DEPENDS "${QZ_LINKER_SCRIPT}")
 
+    # The whole flight firmware on the emulated board, MAVLink on UART0 (run-flight.sh runs it).
+    file(GLOB QZ_FLIGHT_SOURCES CONFIGURE_DEPENDS "${QZ_PORT_DIR}/flight/*.c")
+    add_executable(qz_flight_qemu ${QZ_FLIGHT_SOURCES})
+    set_target_properties(qz_flight_qemu PROPERTIES SUFFIX ".elf")
+    target_compile_options(qz_flight_qemu PRIVATE ${QZ_WARNINGS})
+    target_link_libraries(qz_flight_qemu PRIVATE quetzal_core m qz_qemu_m4)
+    set_property(TARGET qz_flight_qemu APPEND PROPERTY LINK_DEPENDS "${QZ_LINKER_SCRIPT}")
+
     # Fail at configure time, not with 8 puzzling test failures.
     find_program(QZ_QEMU qemu-system-arm REQUIRED)
     set(CMAKE_CROSSCOMPILING_EMULATOR "${QZ_PORT_DIR}/run-qemu.sh")
