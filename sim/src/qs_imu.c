@@ -110,7 +110,16 @@ int qs_imu_init(QsImu *imu, const QsImuParams *p, uint64_t seed, char *err, size
     if (!finite_pos(p->sample_rate_hz)) {
         return qs_fail(err, err_len, "imu: sample_rate_hz must be finite and > 0");
     }
-    memset(imu, 0, sizeof *imu); /* random walks at 0, no faults (QS_FAULT_NONE is 0), no last */
+    const QsSensorParams *named[2] = {&p->gyro, &p->acc};
+    for (int k = 0; k < 2; k++) {
+        const double f = named[k]->bandwidth_hz;
+        /* At or past Nyquist the samples cannot represent what the filter passes. */
+        if (!finite_nonneg(f) || f >= 0.5 * p->sample_rate_hz) {
+            return qs_fail(err, err_len, "imu: %s.bandwidth_hz must be finite, >= 0 and below half the "
+                           "sample rate (%g Hz), got %g", k == 0 ? "gyro" : "acc", 0.5 * p->sample_rate_hz, f);
+        }
+    }
+    memset(imu, 0, sizeof *imu); /* random walks at 0, no faults (QS_FAULT_NONE is 0), no last, no lp */
     imu->params = *p;
     const double sqrt_rate = sqrt(p->sample_rate_hz);
     const QsSensorParams *sensor[2] = {&p->gyro, &p->acc};
@@ -191,16 +200,45 @@ static void sense(QsImu *imu, int k, const QsSensorParams *s, const double u[3],
     }
 }
 
+/* The sensor's own low-pass (k: 0 gyro, 1 accelerometer): u itself when it has none, so that
+ * bandwidth_hz = 0 is the unfiltered sensor bit for bit. The coefficient is the exact one-pole
+ * step for dt, not the Euler 2 pi f dt, so the filter keeps its corner at any sample rate. */
+static const double *low_pass(QsImu *imu, int k, double f_hz, const double u[3], double dt_s, double buf[3])
+{
+    if (!(f_hz > 0.0)) {
+        return u;
+    }
+    double *y = imu->lp[k];
+    if (!imu->lp_started) {
+        for (int i = 0; i < 3; i++) {
+            y[i] = u[i];
+        }
+    } else if (dt_s > 0.0 && isfinite(dt_s)) {
+        const double gain = -expm1(-2.0 * kPi * f_hz * dt_s); /* 1 - exp(-2 pi f dt), to full precision */
+        for (int i = 0; i < 3; i++) {
+            y[i] += gain * (u[i] - y[i]);
+        }
+    }
+    for (int i = 0; i < 3; i++) {
+        buf[i] = y[i];
+    }
+    return buf;
+}
+
 void qs_imu_sample(QsImu *imu, const double omega_body[3], const double specific_force_body[3],
                    double dt_s, QsImuSample *out)
 {
     const QsImuParams *p = &imu->params;
     const double sqrt_dt = (dt_s > 0.0 && isfinite(dt_s)) ? sqrt(dt_s) : 0.0;
     const QsImuSample *last = imu->has_last ? &imu->last : NULL;
+    double w_buf[3], f_buf[3];
+    const double *w = low_pass(imu, 0, p->gyro.bandwidth_hz, omega_body, dt_s, w_buf);
+    const double *f = low_pass(imu, 1, p->acc.bandwidth_hz, specific_force_body, dt_s, f_buf);
+    imu->lp_started = true;
     QsImuSample s;
-    sense(imu, 0, &p->gyro, omega_body, imu->gyro_fault, last ? last->gyro_counts : NULL, sqrt_dt,
+    sense(imu, 0, &p->gyro, w, imu->gyro_fault, last ? last->gyro_counts : NULL, sqrt_dt,
           imu->gyro_rw, (AxisOut){s.gyro_counts, s.gyro_reading, s.gyro_si});
-    sense(imu, 1, &p->acc, specific_force_body, imu->acc_fault, last ? last->acc_counts : NULL,
+    sense(imu, 1, &p->acc, f, imu->acc_fault, last ? last->acc_counts : NULL,
           sqrt_dt, imu->acc_rw, (AxisOut){s.acc_counts, s.acc_reading, s.acc_si});
     imu->last = s;
     imu->has_last = true;

@@ -3,7 +3,8 @@
 Gyro (docs/calibration.md, "Gyro calibration"): :func:`calibrate` fits the
 paper's per-axis line or the full error model to the plateaus of rate-table logs
 (:func:`read_log` reads CSV and simulator logs); :func:`static_bias` is the
-boot-time bias at rest. Noise: :mod:`quetzal.calib.noise` (Allan deviation).
+boot-time bias at rest. The gyro's delay behind the table: :mod:`quetzal.calib.latency`.
+Accelerometers: :mod:`quetzal.calib.acc`. Noise: :mod:`quetzal.calib.noise` (Allan deviation).
 Motors and ESCs: :mod:`quetzal.calib.motors`. Each topic's command line lives in
 ``cli_<topic>.py``.
 

@@ -22,13 +22,16 @@ def register(subparsers) -> None:
         description="Converts the gyro calibration of `quetzal calibrate gyro` (raw units) into the firmware's "
                     "reading units, cal_bias = c bias - z and cal_matrix = matrix / c, with c and z from the "
                     "firmware's ADC chain (the C defaults, or a scenario's [firmware.gyro]), and the motor "
-                    "calibration of `quetzal calibrate motors` into the ESC's min/max duty per motor. Writes "
-                    "JSON whose firmware.gyro / firmware.esc tables `quetzal sim --params` lays over a "
+                    "calibration of `quetzal calibrate motors` into the ESC's min/max duty per motor, and "
+                    "the delay of `quetzal calibrate latency` into the estimator's latency_s. Writes "
+                    "JSON whose firmware tables (gyro, esc, acc, ahrs) `quetzal sim --params` lays over a "
                     "scenario. An axis the calibration left uncalibrated keeps the nominal scale, with a note.")
     p.add_argument("calibration", metavar="CAL.json", help="gyro calibration from quetzal calibrate gyro")
     p.add_argument("motors", metavar="MOTORS.json", nargs="?", help="motor calibration from quetzal calibrate motors")
     p.add_argument("--acc", metavar="ACC.json", help="accelerometer calibration from quetzal calibrate acc "
                    "(writes firmware.acc with the C core's accelerometer chain)")
+    p.add_argument("--latency", metavar="LATENCY.json", help="gyro delay from quetzal calibrate latency "
+                   "(writes firmware.ahrs latency_s, the estimator's EST_LATENCY)")
     p.add_argument("--out", metavar="PARAMS.json", required=True, help="the parameter file to write")
     p.add_argument("--scenario", metavar="SCENARIO",
                    help="take the firmware's ADC chain from this scenario's [firmware.gyro] (default: the C defaults)")
@@ -76,11 +79,13 @@ def run(args) -> int:
     cal = _read_json(args.calibration)
     motors = _read_json(args.motors) if args.motors else None
     acc = _read_json(args.acc) if getattr(args, "acc", None) else None
+    lat = _read_json(args.latency) if getattr(args, "latency", None) else None
     chain = _chain(args.scenario)
     sources = {"gyro": args.calibration, **({"motors": args.motors} if args.motors else {}),
-               **({"chain": args.scenario} if args.scenario else {}), **({"acc": args.acc} if acc else {})}
+               **({"chain": args.scenario} if args.scenario else {}), **({"acc": args.acc} if acc else {}),
+               **({"latency": args.latency} if lat is not None else {})}
     try:
-        doc = params.params_document(cal, chain, motors, sources, acc=acc)
+        doc = params.params_document(cal, chain, motors, sources, acc=acc, latency=lat)
     except params.ParamsError as exc:
         raise UsageError(str(exc), PROG) from None
     text = json.dumps(doc, indent=1) + "\n"
@@ -111,5 +116,8 @@ def summary_text(doc: dict) -> str:
     if esc:
         lines.append("  esc duty % per motor: min " + " ".join(f"{v:.2f}" for v in esc["min_duty_pct"])
                      + ", max " + " ".join(f"{v:.2f}" for v in esc["max_duty_pct"]))
+    ahrs = doc["firmware"].get("ahrs")
+    if ahrs:
+        lines.append(f"  ahrs latency_s {ahrs['latency_s']:.6f} s (EST_LATENCY)")
     lines += [f"note: {n}" for n in doc["notes"]]
     return "\n".join(lines)

@@ -18,7 +18,7 @@ import numpy as np
 
 __all__ = ["ParamsError", "Chain", "default_chain", "default_acc_chain", "chain_from_scenario_gyro", "gyro_in_readings",
            "acc_in_readings",
-           "esc_from_motors", "params_document", "firmware_sections", "FORMAT_VERSION"]
+           "esc_from_motors", "ahrs_from_latency", "params_document", "firmware_sections", "FORMAT_VERSION"]
 
 FORMAT_VERSION = 1
 AXES = "xyz"
@@ -174,8 +174,25 @@ def esc_from_motors(doc: dict, what: str = "motors") -> tuple[list, list, list]:
     return lows, highs, [f"esc: min/max duty from the start and usable-maximum duty of motors 1-{MOTORS}"]
 
 
+def ahrs_from_latency(doc: dict, what: str = "latency") -> tuple[dict, list]:
+    """A latency document (quetzal calibrate latency) -> ({'latency_s': s}, notes): the estimator's
+    prediction lead, EST_LATENCY, already the measured delay less half a sample period."""
+    if not isinstance(doc, dict) or doc.get("kind") != "latency_calibration":
+        raise ParamsError(f"{what}: not a latency calibration (kind must be 'latency_calibration', "
+                          "from quetzal calibrate latency)")
+    if doc.get("format_version") != 1:
+        raise ParamsError(f"{what}: format_version must be 1, got {doc.get('format_version')!r}")
+    value = doc.get("latency_s")
+    if not isinstance(value, (int, float)) or isinstance(value, bool) or not 0.0 <= value <= 0.1:
+        raise ParamsError(f"{what}: latency_s must be a number in [0, 0.1] s (EST_LATENCY's range), got {value!r:.40}")
+    rate = doc.get("sample_rate_hz")
+    at = f" at {rate:g} Hz" if isinstance(rate, (int, float)) and not isinstance(rate, bool) else ""
+    return {"latency_s": _g(value)}, [f"ahrs: latency_s {1e3 * value:.3f} ms, from a delay measured{at} "
+                                      "(valid at that sample rate)"]
+
+
 def params_document(cal: dict, chain: Chain, motors: dict | None = None, sources: dict | None = None,
-                    acc: dict | None = None, acc_chain: Chain | None = None) -> dict:
+                    acc: dict | None = None, acc_chain: Chain | None = None, latency: dict | None = None) -> dict:
     """The parameter file (format_version 1) as a JSON-ready dict."""
     cal_matrix, cal_bias, notes = gyro_in_readings(cal, chain, (sources or {}).get("gyro", "calibration"))
     gyro = {"cal_matrix": [[_g(v) for v in row] for row in cal_matrix], "cal_bias": [_g(v) for v in cal_bias]}
@@ -197,6 +214,9 @@ def params_document(cal: dict, chain: Chain, motors: dict | None = None, sources
             firmware["acc"].update(adc_vref_v=ac.adc_vref_v, adc_full_scale=ac.adc_full_scale,
                                    zero_rate_v=list(ac.zero_rate_v), sensitivity_v_per_unit=list(ac.sensitivity_v_per_unit))
         notes.append(f"acc: the {acc.get('model', '?')} fit, cal_matrix in m/s^2 per reading unit")
+    if latency is not None:
+        firmware["ahrs"], ahrs_notes = ahrs_from_latency(latency, (sources or {}).get("latency", "latency"))
+        notes += ahrs_notes
     calibrated = "".join(a for i, a in enumerate(AXES) if not any(n.startswith(f"gyro {a}: not") for n in notes))
     return {"format_version": FORMAT_VERSION, "kind": "firmware_params", "firmware": firmware,
             "calibrated_axes": calibrated, "gyro_model": cal.get("model"), "gyro_raw_unit": cal.get("raw_unit"),
@@ -204,7 +224,7 @@ def params_document(cal: dict, chain: Chain, motors: dict | None = None, sources
             "units": {"cal_matrix": "rad/s per reading unit", "cal_bias": "reading units",
                       "reading_unit_rad_s": "rad/s", "zero_rate_v": "V", "sensitivity_v_per_unit": "V per reading unit",
                       "adc_vref_v": "V", "adc_full_scale": "counts", "min_duty_pct": "% of the PWM period",
-                      "max_duty_pct": "% of the PWM period"}}
+                      "max_duty_pct": "% of the PWM period", "latency_s": "s"}}
 
 
 def _g(value: float) -> float:
@@ -212,13 +232,14 @@ def _g(value: float) -> float:
 
 
 def firmware_sections(doc: dict, what: str = "params") -> dict:
-    """The {'gyro': {...}, 'esc': {...}} overrides of a parameter file, checked for shape only."""
+    """The {'gyro': {...}, 'esc': {...}, 'acc': {...}, 'ahrs': {...}} overrides of a parameter file, checked
+    for shape only."""
     if not isinstance(doc, dict) or doc.get("kind") != "firmware_params":
         raise ParamsError(f"{what}: not a firmware parameter file (kind must be 'firmware_params', from quetzal params)")
     if doc.get("format_version") != FORMAT_VERSION:
         raise ParamsError(f"{what}: format_version must be {FORMAT_VERSION}, got {doc.get('format_version')!r}")
     fw = doc.get("firmware")
-    if not isinstance(fw, dict) or not fw or any(k not in ("gyro", "esc", "acc") or not isinstance(v, dict)
+    if not isinstance(fw, dict) or not fw or any(k not in ("gyro", "esc", "acc", "ahrs") or not isinstance(v, dict)
                                                  for k, v in fw.items()):
-        raise ParamsError(f"{what}: 'firmware' must hold the tables 'gyro' and/or 'esc'")
+        raise ParamsError(f"{what}: 'firmware' must hold the tables 'gyro', 'esc', 'acc' and/or 'ahrs'")
     return fw

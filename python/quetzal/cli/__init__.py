@@ -29,14 +29,15 @@ __all__ = ["main", "build_parser", "UsageError", "text_table", "jsonable", "chec
 
 
 def _add_calibrate(sub) -> None:
-    from quetzal.calib import cli_acc, cli_gyro, cli_motors
+    from quetzal.calib import cli_acc, cli_gyro, cli_latency, cli_motors
 
-    p = sub.add_parser("calibrate", help="calibrate rate gyros (rate table), accelerometers (still positions) "
-                                         "or motors and ESCs (thrust stand)",
+    p = sub.add_parser("calibrate", help="calibrate rate gyros and their delay (rate table), accelerometers "
+                                         "(still positions) or motors and ESCs (thrust stand)",
                        description="The calibration lab: each subcommand fits a model to a log and writes JSON "
                                    "for the firmware (docs/calibration.md).")
     group = p.add_subparsers(dest="calibrate", metavar="WHAT", required=True, parser_class=_Parser)
     cli_gyro.register(group)
+    cli_latency.register(group)
     cli_acc.register(group)
     cli_motors.register(group)
 

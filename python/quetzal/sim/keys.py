@@ -110,6 +110,7 @@ SENSOR = table(
     real("sensitivity_v", (3,)),
     positive("adc_vref_v"),
     integer("adc_full_scale", 1, 65535),
+    nonneg("bandwidth_hz"),  # below half [firmware] rate_hz: qs_imu_init checks it
 )
 
 # QzVehicleSettings and its modules: [firmware], [firmware.attitude], [firmware.esc], [firmware.gyro],

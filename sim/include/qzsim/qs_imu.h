@@ -6,7 +6,7 @@
  * reproducible for a given seed.
  *
  * Per axis i, for a true input u (rad/s for gyros, specific force m/s^2 for accelerometers,
- * body axes):
+ * body axes), first low-passed if bandwidth_hz > 0 (a MEMS sensor's digital filter, below),
  *   reading = scale_i * (M u)_i + bias_i + b_rw_i(t) + temp_coeff_i * (T - 25 C)
  *             + white noise of density noise_density_i       [in the sensor's output unit]
  * where M = I + misalignment (off-diagonal cross-axis terms), the bias random walk b_rw
@@ -14,6 +14,13 @@
  * sensitivity refers to (deg/s for the paper's gyros, m/s^2 for the accelerometers):
  *   volts = zero_v_i + sensitivity_v_i * reading,  counts = round(volts / vref * full_scale)
  * clamped to [0, full_scale] (saturation at the rails). Faults override an axis.
+ *
+ * The low-pass is one pole at bandwidth_hz on each axis of u, started at the first sample's
+ * input and advanced per sample with the exact coefficient for the step, k = 1 - exp(-2 pi f dt):
+ *   lp += k (u - lp).
+ * Its group delay at low frequencies is 1/(2 pi f) in continuous time (3.2 ms at 50 Hz); at the
+ * sample instants a ramp lags by exactly dt / (exp(2 pi f dt) - 1), about 1/(2 pi f) - dt/2.
+ * bandwidth_hz = 0 leaves u untouched (bit for bit the sensor without the filter).
  */
 #ifndef QS_IMU_H
 #define QS_IMU_H
@@ -42,6 +49,7 @@ typedef struct {
     double sensitivity_v[3];         /* V per reading unit */
     double adc_vref_v;
     uint16_t adc_full_scale;         /* 1023 for 10 bits */
+    double bandwidth_hz;             /* one-pole low-pass on u, Hz, below sample_rate_hz / 2; 0 = none */
 } QsSensorParams;
 
 typedef struct {
@@ -68,6 +76,8 @@ typedef struct {
     QsFault gyro_fault[3], acc_fault[3];
     QsImuSample last;
     bool has_last;
+    double lp[2][3];                 /* the low-pass outputs, [0] gyro, [1] accelerometer, SI */
+    bool lp_started;                 /* lp holds a sample (cleared by qs_imu_init) */
     /* Derived by qs_imu_init from params, [0] gyro, [1] accelerometer, so that a sample needs
      * no division or root. Re-run qs_imu_init after changing params; temperature_c alone is
      * read afresh at every sample (the runner ramps it). */
@@ -89,7 +99,8 @@ void qs_imu_default_params(QsImuParams *p);
 int qs_imu_init(QsImu *imu, const QsImuParams *p, uint64_t seed, char *err, size_t err_len);
 
 /* One sample for the true body rate (rad/s) and specific force at the IMU (m/s^2, body),
- * advancing the random walks by dt_s (the time since the previous sample). */
+ * advancing the random walks and the low-pass by dt_s (the time since the previous sample;
+ * 0 or not finite: neither moves). */
 void qs_imu_sample(QsImu *imu, const double omega_body[3], const double specific_force_body[3],
                    double dt_s, QsImuSample *out);
 

@@ -1,0 +1,196 @@
+/* The IMU's one-pole low-pass (bandwidth_hz) against the analytic one-pole responses. */
+#include <string.h>
+
+#include "qz_test.h"
+#include "qzsim/qs_imu.h"
+
+static const double kPi = 3.14159265358979323846;
+static const double kZero[3] = {0.0, 0.0, 0.0};
+
+/* An ideal sensor (unit gain, no errors, no noise), so reading = unit_per_si * filtered input. */
+static QsImuParams ideal(double rate_hz, double gyro_hz, double acc_hz)
+{
+    QsImuParams p;
+    qs_imu_default_params(&p);
+    QsSensorParams *sensors[2] = {&p.gyro, &p.acc};
+    for (int k = 0; k < 2; k++) {
+        QsSensorParams *s = sensors[k];
+        for (int i = 0; i < 3; i++) {
+            s->noise_density[i] = s->bias_rw_density[i] = 0.0;
+            s->scale[i] = 1.0;
+            s->bias[i] = s->temp_coeff[i] = 0.0;
+        }
+        memset(s->misalignment, 0, sizeof s->misalignment);
+    }
+    p.gyro.bandwidth_hz = gyro_hz;
+    p.acc.bandwidth_hz = acc_hz;
+    p.sample_rate_hz = rate_hz;
+    return p;
+}
+
+/* The gyro's filtered input, rad/s, for a true rate w on all three axes scaled 1, 2, -3. */
+static double gyro_x(QsImu *imu, double w, double dt_s)
+{
+    const double u[3] = {w, 2.0 * w, -3.0 * w};
+    QsImuSample s;
+    qs_imu_sample(imu, u, kZero, dt_s, &s);
+    const double x = s.gyro_reading[0] / imu->params.gyro.unit_per_si;
+    QZ_CHECK_NEAR(s.gyro_reading[1] / imu->params.gyro.unit_per_si, 2.0 * x, 1e-12);
+    QZ_CHECK_NEAR(s.gyro_reading[2] / imu->params.gyro.unit_per_si, -3.0 * x, 1e-12);
+    return x;
+}
+
+static void test_step_follows_the_one_pole_step_response_at_every_sample(void)
+{
+    /* Held between samples, the input is what the exact coefficient integrates, so the
+     * samples lie on the continuous response 1 - exp(-t / tau) itself. */
+    const double f = 50.0, rate = 400.0, dt = 1.0 / rate, tau = 1.0 / (2.0 * kPi * f);
+    const QsImuParams p = ideal(rate, f, 0.0);
+    QsImu imu;
+    QZ_CHECK(qs_imu_init(&imu, &p, 1, NULL, 0) == 0);
+    QZ_CHECK_NEAR(gyro_x(&imu, 0.0, 0.0), 0.0, 0.0);
+    for (int n = 1; n <= 60; n++) {
+        QZ_CHECK_NEAR(gyro_x(&imu, 1.0, dt), 1.0 - exp(-n * dt / tau), 1e-12);
+    }
+}
+
+static void test_uneven_steps_still_land_on_the_continuous_response(void)
+{
+    /* An Euler coefficient 2 pi f dt would depend on how the time is cut; the exact one not. */
+    const double f = 20.0, tau = 1.0 / (2.0 * kPi * f);
+    const double steps[6] = {0.001, 0.004, 0.0025, 0.0005, 0.003, 0.002};
+    const QsImuParams p = ideal(1000.0, f, 0.0);
+    QsImu imu;
+    QZ_CHECK(qs_imu_init(&imu, &p, 1, NULL, 0) == 0);
+    (void)gyro_x(&imu, 0.0, 0.0);
+    double t = 0.0;
+    for (int n = 0; n < 6; n++) {
+        t += steps[n];
+        QZ_CHECK_NEAR(gyro_x(&imu, 0.5, steps[n]), 0.5 * (1.0 - exp(-t / tau)), 1e-12);
+    }
+}
+
+static void test_ramp_lags_by_the_discrete_delay_and_tends_to_the_continuous_one(void)
+{
+    /* u = r t from t = 0: the error e_n = r t_n - y_n obeys e_n = (1 - k)(e_(n-1) + r dt), so
+     * e_n = r D (1 - (1 - k)^n) with D = dt (1 - k) / k = dt / (exp(2 pi f dt) - 1). */
+    const double f = 50.0, r = 0.7;
+    const double rates[3] = {400.0, 1000.0, 100000.0};
+    for (int j = 0; j < 3; j++) {
+        const double dt = 1.0 / rates[j], a = 2.0 * kPi * f * dt, tau = 1.0 / (2.0 * kPi * f);
+        const double lag = dt / expm1(a);
+        const QsImuParams p = ideal(rates[j], f, 0.0);
+        QsImu imu;
+        QZ_CHECK(qs_imu_init(&imu, &p, 1, NULL, 0) == 0);
+        (void)gyro_x(&imu, 0.0, 0.0);
+        const int n_end = (int)(20.0 * tau / dt); /* 20 time constants: the transient is gone */
+        double y = 0.0;
+        for (int n = 1; n <= n_end; n++) {
+            y = gyro_x(&imu, r * n * dt, dt);
+            if (n % 37 == 0) {
+                QZ_CHECK_NEAR(r * n * dt - y, r * lag * -expm1(-a * n), 1e-12);
+            }
+        }
+        QZ_CHECK_NEAR((r * n_end * dt - y) / r, lag, 1e-9);
+        /* dt / (e^a - 1) = tau - dt/2 + O(dt a): the sampled filter is half a sample quicker. */
+        QZ_CHECK_NEAR(lag, tau - 0.5 * dt, dt * a / 12.0 * 1.01);
+        if (rates[j] >= 1e5) {
+            QZ_CHECK_NEAR(lag, tau, 1e-5); /* the continuous 1/(2 pi f), to within dt */
+        }
+    }
+}
+
+static void test_zero_bandwidth_leaves_the_sensor_bit_for_bit(void)
+{
+    /* Off, the reading is the input times the gain exactly, however fast the input moves... */
+    const QsImuParams p = ideal(400.0, 0.0, 0.0);
+    QsImu imu;
+    QZ_CHECK(qs_imu_init(&imu, &p, 1, NULL, 0) == 0);
+    unsigned rng = 12345u;
+    for (int n = 0; n < 200; n++) {
+        const double u[3] = {qz_test_uniform(&rng, -5.0f, 5.0f), qz_test_uniform(&rng, -5.0f, 5.0f),
+                             qz_test_uniform(&rng, -5.0f, 5.0f)};
+        const double f[3] = {qz_test_uniform(&rng, -20.0f, 20.0f), 0.0, 9.8};
+        QsImuSample s;
+        qs_imu_sample(&imu, u, f, 0.0025, &s);
+        for (int i = 0; i < 3; i++) {
+            QZ_CHECK(s.gyro_reading[i] == imu.gain[0][i] * u[i]);
+            QZ_CHECK(s.acc_reading[i] == imu.gain[1][i] * f[i]);
+        }
+    }
+    /* ...and with every error term and the noise on, a filtered accelerometer leaves the gyro
+     * (and the noise stream it shares) exactly as the defaults give it. */
+    QsImuParams plain;
+    qs_imu_default_params(&plain);
+    plain.sample_rate_hz = 400.0;
+    QZ_CHECK(plain.gyro.bandwidth_hz == 0.0 && plain.acc.bandwidth_hz == 0.0);
+    QsImuParams acc_lp = plain;
+    acc_lp.acc.bandwidth_hz = 30.0;
+    QsImu a, b;
+    QZ_CHECK(qs_imu_init(&a, &plain, 77, NULL, 0) == 0);
+    QZ_CHECK(qs_imu_init(&b, &acc_lp, 77, NULL, 0) == 0);
+    int same = 0, filtered = 0;
+    for (int n = 0; n < 400; n++) {
+        const double w[3] = {0.3 * sin(0.05 * n), n % 40 < 20 ? 1.0 : -1.0, 0.1};
+        const double f[3] = {n % 10 < 5 ? 2.0 : -2.0, 0.0, -9.8};
+        QsImuSample sa, sb;
+        qs_imu_sample(&a, w, f, 0.0025, &sa);
+        qs_imu_sample(&b, w, f, 0.0025, &sb);
+        same += memcmp(sa.gyro_reading, sb.gyro_reading, sizeof sa.gyro_reading) == 0 &&
+                memcmp(sa.gyro_counts, sb.gyro_counts, sizeof sa.gyro_counts) == 0;
+        filtered += sa.acc_reading[0] != sb.acc_reading[0];
+    }
+    QZ_CHECK(same == 400);
+    QZ_CHECK(filtered > 350); /* the filter does act (not where it has caught up with a level) */
+}
+
+static void test_init_resets_the_filter_to_the_next_input(void)
+{
+    const QsImuParams p = ideal(400.0, 10.0, 10.0);
+    QsImu imu;
+    QZ_CHECK(qs_imu_init(&imu, &p, 1, NULL, 0) == 0);
+    for (int n = 0; n < 5; n++) {
+        (void)gyro_x(&imu, n == 0 ? 0.0 : 3.0, 0.0025);
+    }
+    QZ_CHECK(qs_imu_init(&imu, &p, 1, NULL, 0) == 0);
+    QZ_CHECK_NEAR(gyro_x(&imu, -1.5, 0.0025), -1.5, 0.0); /* started at it, whatever dt */
+    QZ_CHECK_NEAR(gyro_x(&imu, -1.5, 0.0), -1.5, 0.0);
+    const double f[3] = {4.0, -4.0, 9.0};
+    QsImuSample s;
+    qs_imu_sample(&imu, kZero, f, 0.0, &s); /* no time passed: the filter holds */
+    QZ_CHECK(s.acc_reading[0] == 0.0 && s.gyro_reading[0] == -1.5 * imu.gain[0][0]);
+}
+
+static void test_init_refuses_a_bandwidth_that_is_not_below_nyquist(void)
+{
+#define REFUSE(field, value)                                                                     \
+    do {                                                                                         \
+        QsImuParams p_ = ideal(400.0, 0.0, 0.0);                                                 \
+        p_.field = (value);                                                                      \
+        QsImu imu_;                                                                              \
+        char err[200] = "unchanged";                                                             \
+        QZ_CHECK(qs_imu_init(&imu_, &p_, 1, err, sizeof err) == -1);                             \
+        QZ_CHECK(strstr(err, #field) != NULL);                                                   \
+        QZ_CHECK(strchr(err, '\n') == NULL && strcmp(err, "unchanged") != 0);                    \
+    } while (0)
+    REFUSE(gyro.bandwidth_hz, -1.0);
+    REFUSE(gyro.bandwidth_hz, NAN);
+    REFUSE(acc.bandwidth_hz, INFINITY);
+    REFUSE(gyro.bandwidth_hz, 200.0); /* exactly Nyquist at 400 Hz */
+    REFUSE(acc.bandwidth_hz, 250.0);
+#undef REFUSE
+    QsImuParams ok = ideal(400.0, 199.9, 0.0);
+    QsImu imu;
+    QZ_CHECK(qs_imu_init(&imu, &ok, 1, NULL, 0) == 0);
+}
+
+int main(void)
+{
+    QZ_RUN(test_step_follows_the_one_pole_step_response_at_every_sample);
+    QZ_RUN(test_uneven_steps_still_land_on_the_continuous_response);
+    QZ_RUN(test_ramp_lags_by_the_discrete_delay_and_tends_to_the_continuous_one);
+    QZ_RUN(test_zero_bandwidth_leaves_the_sensor_bit_for_bit);
+    QZ_RUN(test_init_resets_the_filter_to_the_next_input);
+    QZ_RUN(test_init_refuses_a_bandwidth_that_is_not_below_nyquist);
+    QZ_TEST_EXIT();
+}
