@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
 from quetzal import sim
 from quetzal.calib import GyroRecord, read_sim_log
@@ -20,12 +21,10 @@ RATE_HZ = 400.0
 PROFILE = [{"t_s": 1.5 * k, "rate_dps": r} for k, r in enumerate((0, 80, -40, 120, 0, -80, 40, -120, 0, 80))]
 
 
-def group_delay_s(bandwidth_hz: float, rate_hz: float) -> float:
-    """The low-frequency group delay of the one-pole y += k (u - y), k = 1 - exp(-2 pi f T): T (1 - k) / k."""
-    if bandwidth_hz == 0:
-        return 0.0
-    T = 1.0 / rate_hz
-    return T / math.expm1(2.0 * math.pi * bandwidth_hz * T)
+def group_delay_s(bandwidth_hz: float) -> float:
+    """The low-frequency group delay of a continuous one-pole, 1/(2 pi f): the simulated sensor's
+    filter is the continuous one sampled (qs_imu.h), so it does not depend on the sample rate."""
+    return 0.0 if bandwidth_hz == 0 else 1.0 / (2.0 * math.pi * bandwidth_hz)
 
 
 def table_run(bandwidth_hz=0.0, seed=7, profile=PROFILE, rate_hz=RATE_HZ):
@@ -63,7 +62,7 @@ def test_a_gyro_without_a_filter_shows_no_delay(logs):
 def test_the_delay_is_the_one_pole_group_delay(logs, bandwidth_hz):
     cal = calibrate_latency([read_sim_log(logs[bandwidth_hz])])
     lg = cal.logs[0]
-    expected = group_delay_s(bandwidth_hz, RATE_HZ)  # 2.10 ms at 50 Hz, 6.77 ms at 20 Hz
+    expected = group_delay_s(bandwidth_hz)  # 3.18 ms at 50 Hz, 7.96 ms at 20 Hz
     assert cal.delay_se_s < 0.5e-3
     assert abs(cal.delay_s - expected) <= 3 * cal.delay_se_s, (cal.delay_s, expected, cal.delay_se_s)
     assert lg.axis == lg.reference_axis == "x" and len(lg.steps) == 9
@@ -169,14 +168,20 @@ def test_cli_writes_the_result_and_params_carries_it_to_the_firmware(logs, tmp_p
     code, text, err = quetzal(capsys, "params", gyro, "--latency", out, "--out", params)
     assert code == 0, err
     pdoc = json.loads(params.read_text())
-    assert pdoc["firmware"]["ahrs"] == {"latency_s": pytest.approx(doc["latency_s"], rel=1e-9)}
+    # The setting is the estimator's: the delay less half of its own period, 1 kHz by default.
+    assert pdoc["firmware"]["ahrs"] == {"latency_s": pytest.approx(doc["delay_s"] - 0.5e-3, rel=1e-6)}
     assert "gyro" in pdoc["firmware"] and "EST_LATENCY" in text
+    code, text, err = quetzal(capsys, "params", gyro, "--latency", out, "--out", tmp_path / "p400.json",
+                              "--estimator-rate", "400")
+    assert code == 0, err
+    p400 = json.loads((tmp_path / "p400.json").read_text())
+    assert p400["firmware"]["ahrs"]["latency_s"] == pytest.approx(doc["latency_s"], rel=1e-6)  # the log's own rate
     from quetzal.link.param_file import read_param_file
     from quetzal.sim.overrides import load_scenario_for_run
 
-    assert read_param_file(params)["EST_LATENCY"] == pytest.approx(doc["latency_s"], rel=1e-9)  # the SITL's upload
+    assert read_param_file(params)["EST_LATENCY"] == pytest.approx(doc["delay_s"] - 0.5e-3, rel=1e-6)  # the SITL's
     sc = load_scenario_for_run(ROOT / "scenarios" / "paper-verification.toml", params)
-    assert sc.firmware.ahrs["latency_s"] == pytest.approx(doc["latency_s"], rel=1e-9)  # quetzal sim --params
+    assert sc.firmware.ahrs["latency_s"] == pytest.approx(doc["delay_s"] - 0.5e-3, rel=1e-6)  # quetzal sim --params
 
 
 def test_cli_bad_inputs_give_one_line_and_exit_2(logs, tmp_path, capsys):
@@ -196,3 +201,27 @@ def test_cli_bad_inputs_give_one_line_and_exit_2(logs, tmp_path, capsys):
         code, out, err = quetzal(capsys, *argv)
         assert code == 2 and out == "", (argv, out)
         assert err.count("\n") == 1 and message in err and "Traceback" not in err, (argv, err)
+
+
+def stand_run(bandwidth_hz=0.0, latency_s=0.0):
+    """scenarios/stand-stabilized.toml (1 kHz, STABILIZED, 10 deg steps) with a filtered gyro."""
+    data = tomllib.loads((ROOT / "scenarios" / "stand-stabilized.toml").read_text())
+    data["scenario"]["log_rate_hz"] = 1000.0
+    data["sensors"] = {"gyro": {"bandwidth_hz": bandwidth_hz}}
+    data["firmware"]["ahrs"] = {"latency_s": latency_s}
+    log = sim.run(sim.parse_scenario(data, "stand"))
+    use = log.armed.astype(bool) & (log.t > 16.0)  # flying, through the roll and pitch steps
+    true = Rotation.from_quat(log.q[:, [1, 2, 3, 0]]).as_euler("ZYX")[use, 1:]
+    est = Rotation.from_quat(log.q_est[:, [1, 2, 3, 0]]).as_euler("ZYX")[use, 1:]
+    return np.degrees(np.abs(est - true)).max()
+
+
+def test_the_calibrated_latency_gives_the_closed_loop_its_estimate_back():
+    # A 20 Hz gyro filter delays the rate by 8 ms: in the 1 kHz loop the estimate falls behind the
+    # 10 deg steps. The delay measured on the table (7.97 ms at 400 Hz, above), less the 1 kHz
+    # estimator's half period, puts it back where the unfiltered gyro has it. The truth is the
+    # plant's own attitude.
+    plain, filtered = stand_run(), stand_run(20.0)
+    compensated = stand_run(20.0, latency_setting(7.97e-3, 1000.0))
+    assert filtered > plain + 1.0
+    assert compensated < plain + 0.3  # 1.34 against 1.28 deg; the filter alone: 3.25 deg

@@ -201,25 +201,31 @@ static void sense(QsImu *imu, int k, const QsSensorParams *s, const double u[3],
 }
 
 /* The sensor's own low-pass (k: 0 gyro, 1 accelerometer): u itself when it has none, so that
- * bandwidth_hz = 0 is the unfiltered sensor bit for bit. The coefficient is the exact one-pole
- * step for dt, not the Euler 2 pi f dt, so the filter keeps its corner at any sample rate. */
+ * bandwidth_hz = 0 is the unfiltered sensor bit for bit. A MEMS part filters at its own internal
+ * rate, far above the rate it is read at, so this is the continuous one-pole sampled: its exact
+ * output for an input linear between the samples (qs_imu.h). Taking the input as held at its new
+ * value instead would make the filter half a sample quicker, and so its delay depend on the rate
+ * the firmware reads it at. */
 static const double *low_pass(QsImu *imu, int k, double f_hz, const double u[3], double dt_s, double buf[3])
 {
     if (!(f_hz > 0.0)) {
         return u;
     }
-    double *y = imu->lp[k];
+    double *y = imu->lp[k], *u_prev = imu->lp_in[k];
     if (!imu->lp_started) {
         for (int i = 0; i < 3; i++) {
             y[i] = u[i];
         }
     } else if (dt_s > 0.0 && isfinite(dt_s)) {
-        const double gain = -expm1(-2.0 * kPi * f_hz * dt_s); /* 1 - exp(-2 pi f dt), to full precision */
+        const double x = 2.0 * kPi * f_hz * dt_s;  /* dt / tau */
+        const double decay = -expm1(-x);           /* 1 - exp(-dt / tau), to full precision */
+        const double ramp = 1.0 - decay / x;       /* the share of the input's change over dt */
         for (int i = 0; i < 3; i++) {
-            y[i] += gain * (u[i] - y[i]);
+            y[i] += decay * (u_prev[i] - y[i]) + ramp * (u[i] - u_prev[i]);
         }
     }
     for (int i = 0; i < 3; i++) {
+        u_prev[i] = u[i];
         buf[i] = y[i];
     }
     return buf;

@@ -1,4 +1,5 @@
-/* The IMU's one-pole low-pass (bandwidth_hz) against the analytic one-pole responses. */
+/* The IMU's one-pole low-pass (bandwidth_hz) against the continuous one-pole's analytic responses. */
+#include <math.h>
 #include <string.h>
 
 #include "qz_test.h"
@@ -40,24 +41,33 @@ static double gyro_x(QsImu *imu, double w, double dt_s)
     return x;
 }
 
-static void test_step_follows_the_one_pole_step_response_at_every_sample(void)
+static void test_a_ramp_lies_on_the_continuous_response_at_any_rate(void)
 {
-    /* Held between samples, the input is what the exact coefficient integrates, so the
-     * samples lie on the continuous response 1 - exp(-t / tau) itself. */
-    const double f = 50.0, rate = 400.0, dt = 1.0 / rate, tau = 1.0 / (2.0 * kPi * f);
-    const QsImuParams p = ideal(rate, f, 0.0);
-    QsImu imu;
-    QZ_CHECK(qs_imu_init(&imu, &p, 1, NULL, 0) == 0);
-    QZ_CHECK_NEAR(gyro_x(&imu, 0.0, 0.0), 0.0, 0.0);
-    for (int n = 1; n <= 60; n++) {
-        QZ_CHECK_NEAR(gyro_x(&imu, 1.0, dt), 1.0 - exp(-n * dt / tau), 1e-12);
+    /* u = r t from rest: tau y' = u - y gives y = r t - r tau (1 - exp(-t / tau)), a lag that
+     * settles at tau = 1/(2 pi f) whatever the sample rate, as a sensor's own filter does. */
+    const double f = 50.0, r = 0.7, tau = 1.0 / (2.0 * kPi * f);
+    const double rates[3] = {120.0, 400.0, 1000.0}; /* all above 2 f */
+    for (int j = 0; j < 3; j++) {
+        const double dt = 1.0 / rates[j];
+        const QsImuParams p = ideal(rates[j], f, 0.0);
+        QsImu imu;
+        QZ_CHECK(qs_imu_init(&imu, &p, 1, NULL, 0) == 0);
+        (void)gyro_x(&imu, 0.0, 0.0);
+        const int n_end = (int)(20.0 * tau / dt) + 1; /* 20 time constants: the transient is gone */
+        double y = 0.0;
+        for (int n = 1; n <= n_end; n++) {
+            const double t = n * dt;
+            y = gyro_x(&imu, r * t, dt);
+            QZ_CHECK_NEAR(y, r * t + r * tau * expm1(-t / tau), 1e-12);
+        }
+        QZ_CHECK_NEAR((r * n_end * dt - y) / r, tau, 1e-9);
     }
 }
 
 static void test_uneven_steps_still_land_on_the_continuous_response(void)
 {
     /* An Euler coefficient 2 pi f dt would depend on how the time is cut; the exact one not. */
-    const double f = 20.0, tau = 1.0 / (2.0 * kPi * f);
+    const double f = 20.0, r = -1.3, tau = 1.0 / (2.0 * kPi * f);
     const double steps[6] = {0.001, 0.004, 0.0025, 0.0005, 0.003, 0.002};
     const QsImuParams p = ideal(1000.0, f, 0.0);
     QsImu imu;
@@ -66,37 +76,22 @@ static void test_uneven_steps_still_land_on_the_continuous_response(void)
     double t = 0.0;
     for (int n = 0; n < 6; n++) {
         t += steps[n];
-        QZ_CHECK_NEAR(gyro_x(&imu, 0.5, steps[n]), 0.5 * (1.0 - exp(-t / tau)), 1e-12);
+        QZ_CHECK_NEAR(gyro_x(&imu, r * t, steps[n]), r * t + r * tau * expm1(-t / tau), 1e-12);
     }
 }
 
-static void test_ramp_lags_by_the_discrete_delay_and_tends_to_the_continuous_one(void)
+static void test_a_step_between_samples_is_a_ramp_over_that_interval(void)
 {
-    /* u = r t from t = 0: the error e_n = r t_n - y_n obeys e_n = (1 - k)(e_(n-1) + r dt), so
-     * e_n = r D (1 - (1 - k)^n) with D = dt (1 - k) / k = dt / (exp(2 pi f dt) - 1). */
-    const double f = 50.0, r = 0.7;
-    const double rates[3] = {400.0, 1000.0, 100000.0};
-    for (int j = 0; j < 3; j++) {
-        const double dt = 1.0 / rates[j], a = 2.0 * kPi * f * dt, tau = 1.0 / (2.0 * kPi * f);
-        const double lag = dt / expm1(a);
-        const QsImuParams p = ideal(rates[j], f, 0.0);
-        QsImu imu;
-        QZ_CHECK(qs_imu_init(&imu, &p, 1, NULL, 0) == 0);
-        (void)gyro_x(&imu, 0.0, 0.0);
-        const int n_end = (int)(20.0 * tau / dt); /* 20 time constants: the transient is gone */
-        double y = 0.0;
-        for (int n = 1; n <= n_end; n++) {
-            y = gyro_x(&imu, r * n * dt, dt);
-            if (n % 37 == 0) {
-                QZ_CHECK_NEAR(r * n * dt - y, r * lag * -expm1(-a * n), 1e-12);
-            }
-        }
-        QZ_CHECK_NEAR((r * n_end * dt - y) / r, lag, 1e-9);
-        /* dt / (e^a - 1) = tau - dt/2 + O(dt a): the sampled filter is half a sample quicker. */
-        QZ_CHECK_NEAR(lag, tau - 0.5 * dt, dt * a / 12.0 * 1.01);
-        if (rates[j] >= 1e5) {
-            QZ_CHECK_NEAR(lag, tau, 1e-5); /* the continuous 1/(2 pi f), to within dt */
-        }
+    /* 0 at sample 0, 1 from sample 1 on: linear in between, then held. After the ramp over dt the
+     * output is 1 - tau (1 - a) / dt, a = exp(-dt / tau), and from there it decays by a per sample. */
+    const double f = 50.0, rate = 400.0, dt = 1.0 / rate, tau = 1.0 / (2.0 * kPi * f);
+    const double a = exp(-dt / tau), left = tau * (1.0 - a) / dt;
+    const QsImuParams p = ideal(rate, f, 0.0);
+    QsImu imu;
+    QZ_CHECK(qs_imu_init(&imu, &p, 1, NULL, 0) == 0);
+    QZ_CHECK_NEAR(gyro_x(&imu, 0.0, 0.0), 0.0, 0.0);
+    for (int n = 1; n <= 60; n++) {
+        QZ_CHECK_NEAR(gyro_x(&imu, 1.0, dt), 1.0 - left * pow(a, n - 1), 1e-12);
     }
 }
 
@@ -186,9 +181,9 @@ static void test_init_refuses_a_bandwidth_that_is_not_below_nyquist(void)
 
 int main(void)
 {
-    QZ_RUN(test_step_follows_the_one_pole_step_response_at_every_sample);
+    QZ_RUN(test_a_ramp_lies_on_the_continuous_response_at_any_rate);
     QZ_RUN(test_uneven_steps_still_land_on_the_continuous_response);
-    QZ_RUN(test_ramp_lags_by_the_discrete_delay_and_tends_to_the_continuous_one);
+    QZ_RUN(test_a_step_between_samples_is_a_ramp_over_that_interval);
     QZ_RUN(test_zero_bandwidth_leaves_the_sensor_bit_for_bit);
     QZ_RUN(test_init_resets_the_filter_to_the_next_input);
     QZ_RUN(test_init_refuses_a_bandwidth_that_is_not_below_nyquist);

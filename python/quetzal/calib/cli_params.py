@@ -31,7 +31,11 @@ def register(subparsers) -> None:
     p.add_argument("--acc", metavar="ACC.json", help="accelerometer calibration from quetzal calibrate acc "
                    "(writes firmware.acc with the C core's accelerometer chain)")
     p.add_argument("--latency", metavar="LATENCY.json", help="gyro delay from quetzal calibrate latency "
-                   "(writes firmware.ahrs latency_s, the estimator's EST_LATENCY)")
+                   "(writes firmware.ahrs latency_s, the estimator's EST_LATENCY: the delay less half the "
+                   "estimator's period)")
+    p.add_argument("--estimator-rate", metavar="HZ", type=float, default=None,
+                   help="the rate the firmware's estimator updates at, for --latency (default: --scenario's "
+                        "[firmware] rate_hz / ahrs_divider, else the firmware's default)")
     p.add_argument("--out", metavar="PARAMS.json", required=True, help="the parameter file to write")
     p.add_argument("--scenario", metavar="SCENARIO",
                    help="take the firmware's ADC chain from this scenario's [firmware.gyro] (default: the C defaults)")
@@ -70,6 +74,25 @@ def _chain(scenario: str | None):
     return params.chain_from_scenario_gyro(dict(sc.firmware.gyro), base)
 
 
+def _estimator_rate(args) -> float:
+    """The estimator's update rate: --estimator-rate, --scenario's firmware, or the C default."""
+    if args.estimator_rate is not None:
+        return args.estimator_rate
+    if args.scenario is not None:
+        from quetzal import sim
+        from quetzal.cli import UsageError, _scenario_path
+
+        try:
+            fw = sim.load_scenario(_scenario_path(args.scenario)).firmware
+        except sim.ScenarioError as exc:
+            raise UsageError(str(exc), PROG) from None
+        return fw.rate_hz / fw.vehicle.get("ahrs_divider", 1)
+    from quetzal.core import lib
+
+    s = lib.qz_vehicle_default_settings()
+    return float(s.imu_rate_hz) / s.ahrs_divider
+
+
 def run(args) -> int:
     from quetzal.calib import params
     from quetzal.cli import UsageError, check_outputs
@@ -85,7 +108,8 @@ def run(args) -> int:
                **({"chain": args.scenario} if args.scenario else {}), **({"acc": args.acc} if acc else {}),
                **({"latency": args.latency} if lat is not None else {})}
     try:
-        doc = params.params_document(cal, chain, motors, sources, acc=acc, latency=lat)
+        doc = params.params_document(cal, chain, motors, sources, acc=acc, latency=lat,
+                                     estimator_rate_hz=_estimator_rate(args) if lat is not None else 1000.0)
     except params.ParamsError as exc:
         raise UsageError(str(exc), PROG) from None
     text = json.dumps(doc, indent=1) + "\n"

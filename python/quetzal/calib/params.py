@@ -174,25 +174,33 @@ def esc_from_motors(doc: dict, what: str = "motors") -> tuple[list, list, list]:
     return lows, highs, [f"esc: min/max duty from the start and usable-maximum duty of motors 1-{MOTORS}"]
 
 
-def ahrs_from_latency(doc: dict, what: str = "latency") -> tuple[dict, list]:
-    """A latency document (quetzal calibrate latency) -> ({'latency_s': s}, notes): the estimator's
-    prediction lead, EST_LATENCY, already the measured delay less half a sample period."""
+def ahrs_from_latency(doc: dict, estimator_rate_hz: float, what: str = "latency") -> tuple[dict, list]:
+    """A latency document (quetzal calibrate latency) -> ({'latency_s': s}, notes) for an estimator
+    updating at estimator_rate_hz: the measured delay less half the estimator's period (its
+    integration already takes each gyro sample for the period it ends), clipped to EST_LATENCY's
+    range. The delay is the sensor's, in seconds, so it holds at any rate; the half period is the
+    estimator's, which is why the setting is worked out here and not where the delay was measured."""
+    from quetzal.calib.latency import LATENCY_MAX_S, latency_setting
+
     if not isinstance(doc, dict) or doc.get("kind") != "latency_calibration":
         raise ParamsError(f"{what}: not a latency calibration (kind must be 'latency_calibration', "
                           "from quetzal calibrate latency)")
     if doc.get("format_version") != 1:
         raise ParamsError(f"{what}: format_version must be 1, got {doc.get('format_version')!r}")
-    value = doc.get("latency_s")
-    if not isinstance(value, (int, float)) or isinstance(value, bool) or not 0.0 <= value <= 0.1:
-        raise ParamsError(f"{what}: latency_s must be a number in [0, 0.1] s (EST_LATENCY's range), got {value!r:.40}")
-    rate = doc.get("sample_rate_hz")
-    at = f" at {rate:g} Hz" if isinstance(rate, (int, float)) and not isinstance(rate, bool) else ""
-    return {"latency_s": _g(value)}, [f"ahrs: latency_s {1e3 * value:.3f} ms, from a delay measured{at} "
-                                      "(valid at that sample rate)"]
+    delay = doc.get("delay_s")
+    if not isinstance(delay, (int, float)) or isinstance(delay, bool) or not math.isfinite(delay) \
+            or abs(delay) > 2 * LATENCY_MAX_S:
+        raise ParamsError(f"{what}: delay_s must be a number within +-{2 * LATENCY_MAX_S:g} s, got {delay!r:.40}")
+    if not (math.isfinite(estimator_rate_hz) and estimator_rate_hz > 0):
+        raise ParamsError(f"the estimator rate must be a positive number of Hz, got {estimator_rate_hz!r}")
+    value = latency_setting(float(delay), estimator_rate_hz)
+    return {"latency_s": _g(value)}, [f"ahrs: latency_s {1e3 * value:.3f} ms: the gyro's measured delay "
+                                      f"{1e3 * delay:.3f} ms less half the estimator's period at {estimator_rate_hz:g} Hz"]
 
 
 def params_document(cal: dict, chain: Chain, motors: dict | None = None, sources: dict | None = None,
-                    acc: dict | None = None, acc_chain: Chain | None = None, latency: dict | None = None) -> dict:
+                    acc: dict | None = None, acc_chain: Chain | None = None, latency: dict | None = None,
+                    estimator_rate_hz: float = 1000.0) -> dict:
     """The parameter file (format_version 1) as a JSON-ready dict."""
     cal_matrix, cal_bias, notes = gyro_in_readings(cal, chain, (sources or {}).get("gyro", "calibration"))
     gyro = {"cal_matrix": [[_g(v) for v in row] for row in cal_matrix], "cal_bias": [_g(v) for v in cal_bias]}
@@ -215,7 +223,8 @@ def params_document(cal: dict, chain: Chain, motors: dict | None = None, sources
                                    zero_rate_v=list(ac.zero_rate_v), sensitivity_v_per_unit=list(ac.sensitivity_v_per_unit))
         notes.append(f"acc: the {acc.get('model', '?')} fit, cal_matrix in m/s^2 per reading unit")
     if latency is not None:
-        firmware["ahrs"], ahrs_notes = ahrs_from_latency(latency, (sources or {}).get("latency", "latency"))
+        firmware["ahrs"], ahrs_notes = ahrs_from_latency(latency, estimator_rate_hz,
+                                                         (sources or {}).get("latency", "latency"))
         notes += ahrs_notes
     calibrated = "".join(a for i, a in enumerate(AXES) if not any(n.startswith(f"gyro {a}: not") for n in notes))
     return {"format_version": FORMAT_VERSION, "kind": "firmware_params", "firmware": firmware,

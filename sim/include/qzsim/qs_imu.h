@@ -15,11 +15,11 @@
  *   volts = zero_v_i + sensitivity_v_i * reading,  counts = round(volts / vref * full_scale)
  * clamped to [0, full_scale] (saturation at the rails). Faults override an axis.
  *
- * The low-pass is one pole at bandwidth_hz on each axis of u, started at the first sample's
- * input and advanced per sample with the exact coefficient for the step, k = 1 - exp(-2 pi f dt):
- *   lp += k (u - lp).
- * Its group delay at low frequencies is 1/(2 pi f) in continuous time (3.2 ms at 50 Hz); at the
- * sample instants a ramp lags by exactly dt / (exp(2 pi f dt) - 1), about 1/(2 pi f) - dt/2.
+ * The low-pass is one pole at bandwidth_hz, tau = 1/(2 pi f), on each axis of u, started at the
+ * first sample's input. A MEMS sensor filters far faster than it is read, so the filter is the
+ * continuous one: each sample is its exact output for an input linear between the samples,
+ *   lp = a lp + (1 - a) u_prev + (u - u_prev) (1 - tau (1 - a) / dt),   a = exp(-dt / tau),
+ * and its delay, 1/(2 pi f) at low frequencies (3.2 ms at 50 Hz), is the same at any sample rate.
  * bandwidth_hz = 0 leaves u untouched (bit for bit the sensor without the filter).
  */
 #ifndef QS_IMU_H
@@ -77,6 +77,7 @@ typedef struct {
     QsImuSample last;
     bool has_last;
     double lp[2][3];                 /* the low-pass outputs, [0] gyro, [1] accelerometer, SI */
+    double lp_in[2][3];              /* the inputs of the last sample, SI */
     bool lp_started;                 /* lp holds a sample (cleared by qs_imu_init) */
     /* Derived by qs_imu_init from params, [0] gyro, [1] accelerometer, so that a sample needs
      * no division or root. Re-run qs_imu_init after changing params; temperature_c alone is
