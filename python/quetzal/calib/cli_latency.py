@@ -95,8 +95,9 @@ def summary_text(cal) -> str:
           f"{1e3 * lg.delay_s:+.3f}", ms(lg.delay_se_s), ms(lg.se_fit_s), ms(lg.se_spread_s), f"{lg.scale:+.4f}",
           f"{lg.residual_rms:.3f}", lg.raw_unit] for lg in cal.logs]))
     out += ["", f"delay d = {1e3 * cal.delay_s:+.3f} +- {1e3 * cal.delay_se_s:.3f} ms at {cal.sample_rate_hz:.4g} Hz",
-            f"estimator setting latency_s = max(0, d - T/2) = {cal.latency_s:.6f} s "
-            f"([firmware.ahrs] latency_s, parameter EST_LATENCY)"]
+            f"estimator setting latency_s = max(0, d - T/2) = {cal.latency_s:.6f} s for an estimator at the "
+            f"log's rate ([firmware.ahrs] latency_s, parameter EST_LATENCY; quetzal params --latency works it "
+            f"out for the firmware's estimator rate)"]
     out += [f"note: {n}" for n in cal.notes]
     return "\n".join(out)
 

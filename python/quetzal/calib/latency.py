@@ -10,7 +10,9 @@ curvature (Gauss-Newton); the larger is reported.
 
 The estimator integrates each gyro sample as the mean rate over the period it ends, which
 already lags the instant of the sample by half a period, so ``latency_s = max(0, d − T/2)``
-(T the sample period), as quetzal.bench.attitude does with a delay measured against optics.
+(T the estimator's period), as quetzal.bench.attitude does with a delay measured against optics.
+The result's own ``latency_s`` takes T from the log; ``quetzal params --latency`` takes it from
+the firmware's estimator rate, since d, the sensor's delay in seconds, holds at any rate.
 
 Pure functions on :class:`~quetzal.calib.gyro_plateaus.GyroRecord`; files are cli_latency.py's.
 """
