@@ -45,8 +45,9 @@ ROWS = (
 @dataclass(frozen=True)
 class TrialBudget:
     name: str
-    gyro_delay_ms: float
-    acc_delay_ms: float
+    gyro_delay_ms: float     # the gyro's rate against the reference's centred rate
+    attitude_lag_ms: float   # ... less half a sample: how late the attitude integrated from it is
+    acc_delay_ms: float      # the accelerometer against the reference's specific force
     gyro_scale: tuple        # singular values of the fitted A, largest first
     gyro_bias_dps: tuple     # the fitted b, deg/s
     inclination_rmse_deg: dict  # row key -> RMSE
@@ -212,7 +213,7 @@ def trial_budget(trial: broad.Trial) -> TrialBudget:
         "ideal_gyro": _estimate(ideal, trial, **fixed),
         "exact_late": _rmse(reference_delayed(trial.quat, trial.rate_hz, lag), trial, enu=True),
     }
-    return TrialBudget(trial.name, gyro_delay * 1e3, acc_delay * 1e3,
+    return TrialBudget(trial.name, gyro_delay * 1e3, lag * 1e3, acc_delay * 1e3,
                        tuple(float(s) for s in np.linalg.svd(a, compute_uv=False)),
                        tuple(float(x) for x in np.degrees(b)), rmse)
 
@@ -237,8 +238,9 @@ def format_result(r: Budget, text_table) -> str:
              "at a time replaced by the reference's own values (none of these runs is a shippable estimator).",
              "", text_table(head, rows), ""]
     lines += [f"  {key:16s} {what}" for key, what in r.rows]
-    lines += ["", text_table(["trial", "gyro delay (ms)", "acc delay (ms)", "gyro scales (svd of A)", "gyro bias (deg/s)"],
-                             [[t.name, f"{t.gyro_delay_ms:.2f}", f"{t.acc_delay_ms:.2f}",
+    lines += ["", text_table(["trial", "gyro rate delay (ms)", "its attitude lag (ms)", "acc delay (ms)",
+                              "gyro scales (svd of A)", "gyro bias (deg/s)"],
+                             [[t.name, f"{t.gyro_delay_ms:.2f}", f"{t.attitude_lag_ms:.2f}", f"{t.acc_delay_ms:.2f}",
                                " ".join(f"{s:.4f}" for s in t.gyro_scale),
                                " ".join(f"{x:+.3f}" for x in t.gyro_bias_dps)] for t in r.trials])]
     lines += ["", "Data: BROAD, Laidig et al., Data 6(7):72, 2021, doi:10.3390/data6070072, CC BY 4.0."]
