@@ -66,10 +66,10 @@ def test_delayed_shifts_a_ramp_by_a_fraction_of_a_sample():
 
 def test_reference_delayed_is_the_attitude_that_much_earlier():
     t = np.arange(2000) / RATE
-    for delay in (0.0024, 0.0113):
+    for delay in (0.0024, 0.0113, -0.0093):  # a lead too
         got = budget.reference_delayed(wxyz(attitude_at(t)), RATE, delay)
         ok = np.isfinite(got).all(axis=1)
-        assert ok.sum() >= 1995
+        assert ok.sum() >= 1995 and ok[1000]
         err = (Rotation.from_quat(got[ok][:, [1, 2, 3, 0]]).inv() * attitude_at(t[ok] - delay)).magnitude()
         assert err.max() < 2e-5  # slerp against the true curve between 4 ms samples
 

@@ -105,7 +105,10 @@ def reference_delayed(quat, rate_hz: float, delay_s: float) -> np.ndarray:
         sk = np.where(angle > 1e-12, np.sin(angle / 2) / angle, 0.5)
     step = np.concatenate([np.cos(angle / 2)[:, None], v * sk[:, None]], axis=1)
     out = broad.qmul(q[lo], step)
-    out[: m + 1] = np.nan
+    if m >= 0:
+        out[: m + 1] = np.nan         # before the first sample
+    else:
+        out[len(q) + m:] = np.nan     # a lead: past the last one
     return out
 
 
