@@ -9,6 +9,9 @@
  *
  * Usage (run-flight.sh): the semihosting command line's first argument names the parameter file;
  * without one it is FLIGHT_DEFAULT_PARAMS in QEMU's working directory. A missing file: defaults.
+ * A second argument `hil` selects hardware-in-the-loop mode (hil_uart1.c): no SysTick and no bench
+ * sensors; each sensor frame from the host's simulator on UART1 is one tick, at the frame's time,
+ * answered with the tick's ESC pulses, MAVLink staying on UART0.
  */
 #include <math.h>
 #include <string.h>
@@ -121,7 +124,7 @@ static char *put_u32(char *p, uint32_t v)
 }
 
 /* One line on the host's stdout (semihosting, not printf: newlib's stdio would bring its heap). */
-static void boot_line(const char *path, float rate_hz, int loaded)
+static void boot_line(const char *path, float rate_hz, int loaded, bool hil)
 {
     char line[FLIGHT_PATH_MAX + 160];
     char *p = line;
@@ -129,7 +132,8 @@ static void boot_line(const char *path, float rate_hz, int loaded)
     p = put_u32(p, SYSTEM_ID);
     p = put_str(p, ", IMU_RATE ");
     p = put_u32(p, (uint32_t)(rate_hz + 0.5f));
-    p = put_str(p, " Hz, MAVLink 2 on UART0; parameters ");
+    p = put_str(p, hil ? " Hz, MAVLink 2 on UART0, HIL lockstep on UART1; parameters "
+                       : " Hz, MAVLink 2 on UART0; parameters ");
     p = put_str(p, path);
     p = put_str(p, loaded > 0 ? ": loaded\n" : loaded < 0 ? ": unreadable, defaults in use\n"
                                                         : ": no file yet, defaults\n");
@@ -142,24 +146,78 @@ static FlightParamFile param_file;
 static BenchSensors bench;
 static uint8_t rx_buf[RX_CHUNK];
 static uint8_t tx_buf[QZ_NODE_TX_MIN_CAPACITY];
+static uint32_t gcs_taken; /* HIL: UART0 bytes handed to ticks so far (wraps with the host's count) */
+
+/* HIL: the UART0 bytes the host sent before this tick's frame, which it counts for us: waiting for
+ * them makes each tick's ground input the same however the two sockets' bytes interleave. A tick
+ * takes at most RX_CHUNK; the rest goes to the next. */
+static size_t gcs_bytes_for(uint32_t sent)
+{
+    size_t n = 0;
+    for (;;) {
+        const size_t got = flight_uart_read(FLIGHT_UART_GCS, rx_buf + n, sizeof rx_buf - n);
+        n += got;
+        gcs_taken += (uint32_t)got;
+        if ((int32_t)(sent - gcs_taken) <= 0 || n == sizeof rx_buf) {
+            return n;
+        }
+        __asm__ __volatile__("cpsid i" ::: "memory");
+        if (!flight_uart_pending(FLIGHT_UART_GCS)) {
+            __asm__ __volatile__("wfi" ::: "memory");
+        }
+        __asm__ __volatile__("cpsie i" ::: "memory");
+    }
+}
+
+/* HIL mode: one tick per sensor frame, for ever. */
+static void hil_loop(void)
+{
+    flight_hil_start();
+    for (;;) {
+        FlightHilSensors s;
+        flight_hil_wait(&s);
+        QzNodeInputs in;
+        in.time_us = s.time_us;
+        memcpy(in.gyro_counts, s.gyro_counts, sizeof in.gyro_counts);
+        memcpy(in.acc_counts, s.acc_counts, sizeof in.acc_counts);
+        in.battery_v = s.battery_v;
+        in.battery_a = s.battery_a;
+        in.rx = rx_buf;
+        in.rx_len = gcs_bytes_for(s.gcs_bytes);
+        in.tx = tx_buf;
+        in.tx_capacity = sizeof tx_buf;
+
+        QzNodeOutputs out;
+        (void)qz_node_step(&node, &in, &out); /* a refused tick is reported over the link */
+        (void)flight_uart_write(FLIGHT_UART_GCS, tx_buf, out.tx_len);
+        flight_hil_reply(s.tick, out.vehicle.esc.pulse_us, out.vehicle.armed, out.vehicle.mode);
+        flight_uart_service();
+    }
+}
 
 int main(void)
 {
     char path[FLIGHT_PATH_MAX];
-    if (!flight_semihost_arg1(path, sizeof path)) {
+    if (!flight_semihost_arg(1, path, sizeof path)) {
         strcpy(path, FLIGHT_DEFAULT_PARAMS);
     }
+    char mode[8];
+    const bool hil = flight_semihost_arg(2, mode, sizeof mode) && strcmp(mode, "hil") == 0;
     QzParamStore store = flight_param_store(&param_file, path);
     if (qz_node_init(&node, &store, SYSTEM_ID) != QZ_OK) {
         flight_semihost_print("qz_flight_qemu: the firmware refused its parameters (qz_node_init)\n");
         return 1;
     }
     uint32_t period = period_cycles(&node);
-    boot_line(path, node.vehicle.settings.imu_rate_hz, param_file.loaded);
+    boot_line(path, node.vehicle.settings.imu_rate_hz, param_file.loaded, hil);
 
+    flight_uart_init(FLIGHT_UART_GCS, UART_BAUD);
+    if (hil) {
+        flight_vectors_install(true);
+        hil_loop();
+    }
     bench_init(&bench);
-    flight_uart_init(UART_BAUD);
-    flight_vectors_install();
+    flight_vectors_install(false);
     flight_tick_start(period);
 
     uint32_t skipped = 0; /* ticks lost to a late loop (for the debugger: nothing reports it) */
@@ -168,7 +226,7 @@ int main(void)
         in.time_us = flight_tick_wait(MAX_LATE_TICKS, &skipped);
         bench_sample(&bench, &in);
         in.rx = rx_buf;
-        in.rx_len = flight_uart_read(rx_buf, sizeof rx_buf);
+        in.rx_len = flight_uart_read(FLIGHT_UART_GCS, rx_buf, sizeof rx_buf);
         in.tx = tx_buf;
         in.tx_capacity = sizeof tx_buf;
 
@@ -176,7 +234,7 @@ int main(void)
         (void)qz_node_step(&node, &in, &out); /* a refused tick is reported over the link */
         /* out.vehicle.esc would drive the board's PWM timer here; this board has none, and the
          * node reports the pulses in SERVO_OUTPUT_RAW. */
-        (void)flight_uart_write(tx_buf, out.tx_len);
+        (void)flight_uart_write(FLIGHT_UART_GCS, tx_buf, out.tx_len);
         flight_uart_service();
 
         if (out.params_changed && period_cycles(&node) != period) {

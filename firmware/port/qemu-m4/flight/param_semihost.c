@@ -118,7 +118,7 @@ QzParamStore flight_param_store(FlightParamFile *file, const char *path)
 
 void flight_semihost_print(const char *text) { (void)semihost(SYS_WRITE0, text); }
 
-bool flight_semihost_arg1(char *buf, size_t cap)
+bool flight_semihost_arg(unsigned index, char *buf, size_t cap)
 {
     char line[FLIGHT_PATH_MAX + 80];
     uint32_t args[2] = {(uint32_t)(uintptr_t)line, (uint32_t)sizeof line};
@@ -126,13 +126,16 @@ bool flight_semihost_arg1(char *buf, size_t cap)
         return false;
     }
     line[args[1] < sizeof line ? args[1] : sizeof line - 1u] = '\0';
-    /* Words are split at spaces: a path with spaces cannot be passed (run-flight.sh refuses one). */
+    /* Words are split at spaces: a path with spaces cannot be passed (run-flight.sh refuses one).
+     * Word 0 is the program name. */
     const char *p = line;
-    while (*p != '\0' && *p != ' ') {
-        p++; /* the program name */
-    }
-    while (*p == ' ') {
-        p++;
+    for (unsigned w = 0; w < index; w++) {
+        while (*p != '\0' && *p != ' ') {
+            p++;
+        }
+        while (*p == ' ') {
+            p++;
+        }
     }
     size_t n = 0;
     while (p[n] != '\0' && p[n] != ' ' && n + 1u < cap) {

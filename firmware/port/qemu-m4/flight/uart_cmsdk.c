@@ -1,6 +1,7 @@
 /*
- * UART0 of the mps2-an386: an ARM CMSDK APB UART (DDI0479C; QEMU hw/char/cmsdk-apb-uart.c), 8N1,
- * a one-byte holding register each way, no FIFO.
+ * UART0 and UART1 of the mps2-an386: ARM CMSDK APB UARTs (DDI0479C; QEMU hw/char/cmsdk-apb-uart.c),
+ * 8N1, a one-byte holding register each way, no FIFO. UART0 carries MAVLink; UART1 the HIL
+ * lockstep frames (hil_uart1.c), and is only opened in HIL mode.
  *
  * RX: one byte of buffering is all the hardware has, so the RX interrupt drains it into a ring
  * the moment a byte lands; between ticks the core sleeps in WFI and a polled receiver would only
@@ -15,7 +16,6 @@
 #include "flight_board.h"
 
 enum {
-    UART0_BASE = 0x40004000u,
     REG_DATA = 0x00u,
     REG_STATE = 0x04u,
     REG_CTRL = 0x08u,
@@ -33,91 +33,116 @@ enum {
 };
 
 /* Powers of two, so the free-running indices wrap with a mask. RX holds a couple of bursts of
- * parameter traffic; TX holds several ticks of the node's output (512 bytes at most each). */
+ * parameter traffic; TX holds several ticks of the node's output (512 bytes at most each). The
+ * HIL port's frames are tens of bytes, one each way per tick. */
 #define RX_SIZE 2048u
 #define TX_SIZE 4096u
 
-static inline volatile uint32_t *reg(uint32_t offset)
+typedef struct {
+    /* Single producer, single consumer: the ISR writes rx_head, the loop rx_tail; each index is
+     * one aligned word, so reading the other side's needs no lock. */
+    uint8_t rx_ring[RX_SIZE];
+    volatile uint32_t rx_head, rx_tail;
+    uint8_t tx_ring[TX_SIZE];
+    uint32_t tx_head, tx_tail; /* the loop alone touches TX */
+    uint32_t tx_dropped;
+    bool open;
+} Uart;
+
+/* Zeroed (.bss): an initializer would put the rings in the load image too. */
+static Uart uarts[2];
+
+/* QEMU mps2.c: uartbase[] is 0x40004000 for UART0, then one 4 KiB page per UART up to UART3. */
+static inline volatile uint32_t *reg(const Uart *u, uint32_t offset)
 {
-    return (volatile uint32_t *)(UART0_BASE + offset);
+    const uint32_t base = 0x40004000u + 0x1000u * (uint32_t)(u - uarts);
+    return (volatile uint32_t *)(base + offset);
 }
 
-/* Single producer, single consumer: the ISR writes rx_head, the loop rx_tail; each index is one
- * aligned word, so reading the other side's needs no lock. */
-static uint8_t rx_ring[RX_SIZE];
-static volatile uint32_t rx_head, rx_tail;
-static uint8_t tx_ring[TX_SIZE];
-static uint32_t tx_head, tx_tail; /* the loop alone touches TX */
-static uint32_t tx_dropped;
-
-void flight_uart_init(uint32_t baud)
+void flight_uart_init(FlightUartPort port, uint32_t baud)
 {
+    Uart *u = &uarts[port];
     uint32_t div = baud > 0u ? (uint32_t)FLIGHT_SYSCLK_HZ / baud : BAUDDIV_MIN;
-    *reg(REG_CTRL) = 0u;
-    *reg(REG_BAUDDIV) = div < BAUDDIV_MIN ? BAUDDIV_MIN : div;
-    *reg(REG_STATE) = STATE_RXOVERRUN; /* write-one-to-clear */
-    rx_head = rx_tail = 0u;
-    tx_head = tx_tail = 0u;
-    *reg(REG_CTRL) = CTRL_TX_EN | CTRL_RX_EN | CTRL_RX_INTEN;
+    *reg(u, REG_CTRL) = 0u;
+    *reg(u, REG_BAUDDIV) = div < BAUDDIV_MIN ? BAUDDIV_MIN : div;
+    *reg(u, REG_STATE) = STATE_RXOVERRUN; /* write-one-to-clear */
+    u->rx_head = u->rx_tail = 0u;
+    u->tx_head = u->tx_tail = 0u;
+    u->open = true;
+    *reg(u, REG_CTRL) = CTRL_TX_EN | CTRL_RX_EN | CTRL_RX_INTEN;
 }
 
-void flight_uart_rx_isr(void)
+static void rx_isr(Uart *u)
 {
     for (;;) {
         /* Clear the interrupt before looking at RX-full: a byte landing after the look raises it
          * again, so none is left waiting with the interrupt low. */
-        *reg(REG_INTSTATUS) = INT_RX;
-        if ((*reg(REG_STATE) & STATE_RXFULL) == 0u) {
+        *reg(u, REG_INTSTATUS) = INT_RX;
+        if ((*reg(u, REG_STATE) & STATE_RXFULL) == 0u) {
             return;
         }
-        uint32_t head = rx_head;
-        if (head - rx_tail >= RX_SIZE) {
-            *reg(REG_CTRL) = CTRL_TX_EN | CTRL_RX_EN; /* full: back-pressure, see above */
+        uint32_t head = u->rx_head;
+        if (head - u->rx_tail >= RX_SIZE) {
+            *reg(u, REG_CTRL) = CTRL_TX_EN | CTRL_RX_EN; /* full: back-pressure, see above */
             return;
         }
-        rx_ring[head & (RX_SIZE - 1u)] = (uint8_t)*reg(REG_DATA);
+        u->rx_ring[head & (RX_SIZE - 1u)] = (uint8_t)*reg(u, REG_DATA);
         __asm__ __volatile__("dmb" ::: "memory"); /* the byte before the index that publishes it */
-        rx_head = head + 1u;
+        u->rx_head = head + 1u;
     }
 }
 
-size_t flight_uart_read(uint8_t *dst, size_t cap)
+void flight_uart0_rx_isr(void) { rx_isr(&uarts[FLIGHT_UART_GCS]); }
+void flight_uart1_rx_isr(void) { rx_isr(&uarts[FLIGHT_UART_HIL]); }
+
+size_t flight_uart_read(FlightUartPort port, uint8_t *dst, size_t cap)
 {
-    uint32_t tail = rx_tail;
-    const uint32_t head = rx_head;
+    Uart *u = &uarts[port];
+    uint32_t tail = u->rx_tail;
+    const uint32_t head = u->rx_head;
     __asm__ __volatile__("dmb" ::: "memory");
     size_t n = 0;
     while (tail != head && n < cap) {
-        dst[n++] = rx_ring[tail & (RX_SIZE - 1u)];
+        dst[n++] = u->rx_ring[tail & (RX_SIZE - 1u)];
         tail++;
     }
-    rx_tail = tail;
-    if ((*reg(REG_CTRL) & CTRL_RX_INTEN) == 0u) {
+    u->rx_tail = tail;
+    if (u->open && (*reg(u, REG_CTRL) & CTRL_RX_INTEN) == 0u) {
         /* Room again: unmask; a byte left waiting in the register interrupts at once. */
-        *reg(REG_CTRL) = CTRL_TX_EN | CTRL_RX_EN | CTRL_RX_INTEN;
+        *reg(u, REG_CTRL) = CTRL_TX_EN | CTRL_RX_EN | CTRL_RX_INTEN;
     }
     return n;
 }
 
-bool flight_uart_write(const uint8_t *src, size_t n)
+bool flight_uart_pending(FlightUartPort port)
 {
-    if (n > TX_SIZE - (tx_head - tx_tail)) {
-        tx_dropped++;
+    const Uart *u = &uarts[port];
+    return u->rx_head != u->rx_tail;
+}
+
+bool flight_uart_write(FlightUartPort port, const uint8_t *src, size_t n)
+{
+    Uart *u = &uarts[port];
+    if (n > TX_SIZE - (u->tx_head - u->tx_tail)) {
+        u->tx_dropped++;
         return false;
     }
     for (size_t i = 0; i < n; i++) {
-        tx_ring[(tx_head + (uint32_t)i) & (TX_SIZE - 1u)] = src[i];
+        u->tx_ring[(u->tx_head + (uint32_t)i) & (TX_SIZE - 1u)] = src[i];
     }
-    tx_head += (uint32_t)n;
+    u->tx_head += (uint32_t)n;
     return true;
 }
 
 void flight_uart_service(void)
 {
-    while (tx_tail != tx_head && (*reg(REG_STATE) & STATE_TXFULL) == 0u) {
-        *reg(REG_DATA) = tx_ring[tx_tail & (TX_SIZE - 1u)];
-        tx_tail++;
+    for (int p = 0; p < 2; p++) {
+        Uart *u = &uarts[p];
+        while (u->open && u->tx_tail != u->tx_head && (*reg(u, REG_STATE) & STATE_TXFULL) == 0u) {
+            *reg(u, REG_DATA) = u->tx_ring[u->tx_tail & (TX_SIZE - 1u)];
+            u->tx_tail++;
+        }
     }
 }
 
-uint32_t flight_uart_tx_dropped(void) { return tx_dropped; }
+uint32_t flight_uart_tx_dropped(FlightUartPort port) { return uarts[port].tx_dropped; }

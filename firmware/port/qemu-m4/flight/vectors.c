@@ -1,6 +1,7 @@
 /*
  * The flight image's vector table. startup.c's table (at address 0, used for reset) serves the C
- * tests, which take no interrupts; this image needs SysTick and the UART0 RX interrupt, so main()
+ * tests, which take no interrupts; this image needs SysTick and the UART0 RX interrupt (in HIL
+ * mode UART1 RX instead of SysTick), so main()
  * points VTOR here before enabling either. Everything else still ends in startup.c's fault report
  * (exit status 128 + exception number), so a stray interrupt stops QEMU loudly instead of hanging.
  */
@@ -17,6 +18,7 @@ enum {
     EXTERNAL_VECTORS = 32,
     /* UART0: RX on line 0, TX on line 1 (QEMU mps2.c: uartirq[0] and one greater). */
     IRQ_UART0_RX = 0,
+    IRQ_UART1_RX = 2, /* mps2.c uartirq[1] */
 };
 
 /* From startup.c and mps2_an386.ld. */
@@ -46,7 +48,7 @@ typedef struct {
  * range designators). */
 __attribute__((aligned(256))) static VectorTable flight_vectors;
 
-void flight_vectors_install(void)
+void flight_vectors_install(bool hil)
 {
     flight_vectors.initial_sp = __stack_top__;
     flight_vectors.vector[0] = qz_reset_handler; /* 1 Reset (never taken through VTOR) */
@@ -54,7 +56,8 @@ void flight_vectors_install(void)
         flight_vectors.vector[i] = fault_entry;
     }
     flight_vectors.vector[15 - 1] = flight_systick_isr;
-    flight_vectors.vector[SYSTEM_VECTORS + IRQ_UART0_RX - 1] = flight_uart_rx_isr;
+    flight_vectors.vector[SYSTEM_VECTORS + IRQ_UART0_RX - 1] = flight_uart0_rx_isr;
+    flight_vectors.vector[SYSTEM_VECTORS + IRQ_UART1_RX - 1] = flight_uart1_rx_isr;
     __asm__ __volatile__("dsb" ::: "memory"); /* the table written before VTOR points at it */
     SCB_VTOR = (uint32_t)(uintptr_t)&flight_vectors;
     __asm__ __volatile__("dsb\n\tisb" ::: "memory");
@@ -63,5 +66,6 @@ void flight_vectors_install(void)
      * implement at least the top 3 priority bits, so 0x40 and 0x80 are distinct everywhere. */
     NVIC_IPR_BASE[IRQ_UART0_RX] = 0x40u;
     SCB_SHPR3 = (SCB_SHPR3 & 0x00FFFFFFu) | (0x80u << 24); /* SysTick */
-    NVIC_ISER0 = 1u << IRQ_UART0_RX;
+    NVIC_IPR_BASE[IRQ_UART1_RX] = 0x40u;
+    NVIC_ISER0 = (1u << IRQ_UART0_RX) | (hil ? 1u << IRQ_UART1_RX : 0u);
 }
