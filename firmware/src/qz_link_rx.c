@@ -1,25 +1,98 @@
 /*
  * Frames in: MAVLink 2 (and 1) framing with the library's re-entrant parser (header and payload
  * bytes taken in one pass each, below), then our own signature policy. The parser runs without signing state, so it
- * only frames and checks the CRC; signatures are verified here with mavlink_signature_check on the
- * link's own signing and stream tables, which lets a forged signature and a replayed timestamp be
- * counted apart.
+ * only frames and checks the CRC; signatures are verified here, on the link's own signing and
+ * stream tables, which lets a forged signature and a replayed timestamp be counted apart, and
+ * compares the signature in constant time (below).
  */
 #include "qz_link_priv.h"
 
 #include <string.h>
 
+/* Every byte is compared whatever the first difference. An early exit (memcmp, as the MAVLink
+ * library's mavlink_signature_check does) tells whoever can time the answer how many leading bytes
+ * of a forged signature are right; libFuzzer, which traces memcmp's operands, forged one that way. */
+static bool same_signature(const uint8_t *a, const uint8_t *b)
+{
+    uint8_t diff = 0;
+    for (int i = 0; i < 6; i++) {
+        diff |= (uint8_t)(a[i] ^ b[i]);
+    }
+    return diff == 0u;
+}
+
+/* MAVLink 2 signing (mavlink.io, "Message signing"): the first 48 bits of SHA-256 over the secret
+ * key, the header, the payload, the CRC, the link id and the 48-bit timestamp. */
+static bool signature_ok(const QzLinkState *l, const mavlink_message_t *msg)
+{
+    mavlink_sha256_ctx ctx;
+    uint8_t expect[6];
+    mavlink_sha256_init(&ctx);
+    mavlink_sha256_update(&ctx, l->signing.secret_key, sizeof l->signing.secret_key);
+    mavlink_sha256_update(&ctx, (const uint8_t *)&msg->magic, MAVLINK_NUM_HEADER_BYTES);
+    mavlink_sha256_update(&ctx, (const uint8_t *)_MAV_PAYLOAD(msg), msg->len);
+    mavlink_sha256_update(&ctx, msg->ck, 2);
+    mavlink_sha256_update(&ctx, msg->signature, 7);
+    mavlink_sha256_final_48(&ctx, expect);
+    return same_signature(expect, msg->signature + 7);
+}
+
+typedef enum { STAMP_OK, STAMP_OLD, STAMP_NO_ROOM } Stamp;
+
+/* The timestamp rules of the same spec, once the signature is right: a stream (system, component,
+ * link id) is new only with a timestamp less than a minute older than ours, and each stream's
+ * timestamps must rise; the newest seen becomes the floor of our own. */
+static Stamp timestamp_check(QzLinkState *l, const mavlink_message_t *msg)
+{
+    const uint8_t *sig = msg->signature;
+    uint64_t t = 0;
+    for (int i = 5; i >= 0; i--) {
+        t = t << 8 | sig[1 + i];
+    }
+    mavlink_signing_streams_t *ss = &l->streams;
+    unsigned i = 0;
+    while (i < ss->num_signing_streams && !(ss->stream[i].sysid == msg->sysid &&
+                                            ss->stream[i].compid == msg->compid && ss->stream[i].link_id == sig[0])) {
+        i++;
+    }
+    if (i == ss->num_signing_streams) {
+        if (i >= MAVLINK_MAX_SIGNING_STREAMS) {
+            return STAMP_NO_ROOM;
+        }
+        if (t + MAVLINK_SIGNING_TIMESTAMP_LIMIT * 100000ull < l->signing.timestamp) {
+            return STAMP_OLD;
+        }
+        ss->stream[i].sysid = msg->sysid;
+        ss->stream[i].compid = msg->compid;
+        ss->stream[i].link_id = sig[0];
+        ss->num_signing_streams++;
+    } else {
+        uint64_t last = 0;
+        for (int k = 5; k >= 0; k--) {
+            last = last << 8 | ss->stream[i].timestamp_bytes[k];
+        }
+        if (t <= last) {
+            return STAMP_OLD; /* a replay */
+        }
+    }
+    memcpy(ss->stream[i].timestamp_bytes, sig + 1, 6);
+    if (t > l->signing.timestamp) {
+        l->signing.timestamp = t;
+    }
+    return STAMP_OK;
+}
+
 /* A frame that carries a signature: verified, counted by failure kind. */
 static bool verify(QzLinkState *l, const mavlink_message_t *msg)
 {
-    if (mavlink_signature_check(&l->signing, &l->streams, msg)) {
+    Stamp stamp = signature_ok(l, msg) ? timestamp_check(l, msg) : STAMP_NO_ROOM;
+    if (stamp == STAMP_OK) {
         return true;
     }
-    if (l->signing.last_status == MAVLINK_SIGNING_STATUS_REPLAY ||
-        l->signing.last_status == MAVLINK_SIGNING_STATUS_OLD_TIMESTAMP) {
+    if (stamp == STAMP_OLD) {
         l->stats.rx_replayed++;
     } else {
-        l->stats.rx_bad_signature++;
+        l->stats.rx_bad_signature++; /* a wrong signature, or no room for another signing stream */
     }
     return false;
 }

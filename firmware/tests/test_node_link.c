@@ -174,6 +174,30 @@ static void signing_rejects_unsigned_and_replayed_commands(void)
     QZ_CHECK(bench_ack(&b, MAV_CMD_COMPONENT_ARM_DISARM) == -1);
 }
 
+/* The signature is compared in constant time (qz_link_rx.c), so each of its six bytes must count:
+ * the last as much as the first, where an early-exit compare would have looked first. */
+static void a_signature_wrong_in_any_of_its_bytes_is_refused(void)
+{
+    bench_init(&b);
+    qz_node_set_signing_key(&b.node, kKey, kNow10us);
+    bench_gcs_key(&b, kKey, kNow10us + 100u);
+    bench_settle(&b);
+    for (int k = 0; k < 6; k++) {
+        gcs_heartbeat(&b);
+        gcs_manual(&b, 0);
+        gcs_command(&b, MAV_CMD_COMPONENT_ARM_DISARM, 1, 0, 0, 0, 0, 0, 0);
+        b.rx[b.rx_len - 1u - (size_t)k] ^= 0x01u; /* the frame ends with its 6 signature bytes */
+        bench_tick(&b);
+        QZ_CHECK(!b.out.vehicle.armed);
+        QZ_CHECK(stats().rx_bad_signature == (uint32_t)k + 1u);
+    }
+    gcs_heartbeat(&b);
+    gcs_manual(&b, 0);
+    gcs_command(&b, MAV_CMD_COMPONENT_ARM_DISARM, 1, 0, 0, 0, 0, 0, 0);
+    bench_tick(&b);
+    QZ_CHECK(b.out.vehicle.armed && stats().rx_bad_signature == 6u);
+}
+
 static void unsigned_heartbeats_cannot_hold_off_the_failsafe(void)
 {
     bench_init(&b);
@@ -198,6 +222,7 @@ int main(void)
     QZ_RUN(replies_come_before_telemetry_and_none_is_lost_to_a_small_budget);
     QZ_RUN(bad_arguments_stop_the_motors_and_send_nothing);
     QZ_RUN(signing_rejects_unsigned_and_replayed_commands);
+    QZ_RUN(a_signature_wrong_in_any_of_its_bytes_is_refused);
     QZ_RUN(unsigned_heartbeats_cannot_hold_off_the_failsafe);
     QZ_TEST_EXIT();
 }
