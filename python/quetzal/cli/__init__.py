@@ -1,7 +1,7 @@
 """The ``quetzal`` command.
 
 Each subcommand is a module with a ``register(subparsers)`` that adds its parser and sets ``run``
-to a function taking the parsed arguments and returning an exit code: ``paper``, ``sim`` and
+to a function taking the parsed arguments and returning an exit code: ``paper``, ``sim``, ``hil`` and
 ``bench`` here, the others in their own packages (e.g. quetzal.calib.cli_gyro, quetzal.gcs.cli_gcs),
 imported by ``_registered`` only when the parser is built. Adding a subcommand means listing it in
 ``_COMMANDS``. Heavy modules (numpy, matplotlib, the compiled core) are imported inside the ``run``
@@ -20,7 +20,7 @@ import os
 import sys
 
 import quetzal
-from quetzal.cli import bench, paper, sim
+from quetzal.cli import bench, hil, paper, sim
 from quetzal.cli.common import (UsageError, _count, _finite, _output_dir, _Parser, check_outputs, jsonable,
                                 text_table, write_and_print)
 from quetzal.cli.sim import _scenario_path
@@ -54,8 +54,9 @@ def _registered(module: str):
     return add
 
 
-_COMMANDS = (paper.register, sim.register, _registered("quetzal.sitl.cli_sitl"), _add_calibrate,
-             _registered("quetzal.calib.cli_noise"), _registered("quetzal.calib.cli_params"), bench.register,
+_COMMANDS = (paper.register, sim.register, hil.register, _registered("quetzal.sitl.cli_sitl"),
+             _add_calibrate, _registered("quetzal.calib.cli_noise"), _registered("quetzal.calib.cli_params"),
+             bench.register,
              _registered("quetzal.gcs.cli_gcs"), _registered("quetzal.xbee.cli_xbee"),
              _registered("quetzal.log.cli_log"))
 
