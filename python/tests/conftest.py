@@ -1,4 +1,7 @@
-"""Shared fixtures: seeded randomness and 3-2-1 angle helpers for the reference checks."""
+"""Shared fixtures: seeded randomness, 3-2-1 angle helpers for the reference checks, and the ARM
+flight image under QEMU."""
+
+import os
 
 import numpy as np
 import pytest
@@ -33,3 +36,19 @@ def rotation_error(q_wxyz, rotation):
     """Angle (rad) of the rotation between quaternions [w, x, y, z] and a scipy Rotation."""
     q = np.asarray(q_wxyz)
     return (Rotation.from_quat(q[..., [1, 2, 3, 0]]).inv() * rotation).magnitude()
+
+
+@pytest.fixture(scope="session")
+def flight_image():
+    """The ARM flight image (quetzal.hil.board.default_image: QZ_ARM_BUILD, default build/arm).
+    Skipped without it or without qemu-system-arm, unless QZ_REQUIRE_ARM=1 (make test), which
+    makes that a failure, so that CI cannot pass a broken ARM build unnoticed."""
+    from quetzal.hil import board
+
+    image = board.default_image().resolve()
+    reason = board.missing(image)
+    if reason is not None:
+        if os.environ.get("QZ_REQUIRE_ARM") == "1":
+            pytest.fail(f"QZ_REQUIRE_ARM=1 but {reason}")
+        pytest.skip(reason)
+    return image

@@ -8,7 +8,6 @@ unless QZ_REQUIRE_ARM=1 (make test), which makes that a failure, as in test_qemu
 from __future__ import annotations
 
 import dataclasses
-import os
 import re
 import shutil
 from pathlib import Path
@@ -21,7 +20,6 @@ from quetzal.sim.overrides import load_scenario_for_run
 from quetzal.sim.runner import run
 
 ROOT = Path(__file__).resolve().parents[2]
-IMAGE = (ROOT / os.environ.get("QZ_ARM_BUILD", "build/arm") / "qz_flight_qemu.elf").resolve()
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 T_ARM, T_STEP, T_END, RATE_HZ = 1.5, 2.2, 3.0, 1000.0
 
@@ -98,29 +96,15 @@ def test_a_bad_set_is_one_line(capsys, assignment, needle):
     assert needle in line
 
 
-@pytest.fixture(scope="module")
-def image() -> Path:
-    missing = None
-    if shutil.which("qemu-system-arm") is None:
-        missing = "qemu-system-arm is not installed"
-    elif not IMAGE.is_file():
-        missing = f"no flight image at {IMAGE} (make arm-build)"
-    if missing is not None:
-        if os.environ.get("QZ_REQUIRE_ARM") == "1":
-            pytest.fail(f"QZ_REQUIRE_ARM=1 but {missing}")
-        pytest.skip(missing)
-    return IMAGE
-
-
-def test_an_existing_out_needs_force(image, tmp_path, capsys):
+def test_an_existing_out_needs_force(flight_image, tmp_path, capsys):
     (tmp_path / "hil.npz").write_bytes(b"earlier run")
-    line = one_line_error(capsys, "hil", *SHORT_STAND, "--image", str(image), "--out", str(tmp_path))
+    line = one_line_error(capsys, "hil", *SHORT_STAND, "--image", str(flight_image), "--out", str(tmp_path))
     assert "--force" in line and (tmp_path / "hil.npz").read_bytes() == b"earlier run"
 
 
-def test_a_short_stand_flight_matches_the_host_lockstep(image, tmp_path, capsys):
+def test_a_short_stand_flight_matches_the_host_lockstep(flight_image, tmp_path, capsys):
     out_dir = tmp_path / "hil"
-    code, out, err = run_main(capsys, "hil", *SHORT_STAND, "--image", str(image), "--out", str(out_dir))
+    code, out, err = run_main(capsys, "hil", *SHORT_STAND, "--image", str(flight_image), "--out", str(out_dir))
     assert code == 0, err
     assert (out_dir / "attitude.png").read_bytes()[:8] == PNG_MAGIC
     with np.load(out_dir / "hil.npz") as log:
@@ -146,6 +130,6 @@ def test_a_short_stand_flight_matches_the_host_lockstep(image, tmp_path, capsys)
     assert f"wrote {out_dir / 'hil.npz'}, {out_dir / 'attitude.png'}" in out
 
     # A second run into the same folder overwrites with --force.
-    code, _, err = run_main(capsys, "hil", *SHORT_STAND, "--image", str(image), "--out", str(out_dir),
+    code, _, err = run_main(capsys, "hil", *SHORT_STAND, "--image", str(flight_image), "--out", str(out_dir),
                             "--force", "--no-plots")
     assert code == 0, err

@@ -7,14 +7,8 @@ decoder, talks to it as a ground station would. Skipped without qemu-system-arm 
 
 from __future__ import annotations
 
-import os
-import queue
 import random
-import shutil
-import socket
 import struct
-import subprocess
-import threading
 import time
 import zlib
 from pathlib import Path
@@ -24,13 +18,9 @@ import pytest
 pytest.importorskip("pymavlink")
 from pymavlink import mavutil  # noqa: E402
 
+from quetzal.hil.board import BoardError, QemuProcess  # noqa: E402
 # The SITL tests' quick arming: the estimator converges in 0.5 s, finds the gyro bias in 0.3 s.
 from quetzal.sitl.params_file import QUICK_START  # noqa: E402
-
-ROOT = Path(__file__).resolve().parents[2]
-BUILD = ROOT / os.environ.get("QZ_ARM_BUILD", "build/arm")  # an absolute path replaces ROOT
-IMAGE = (BUILD / "qz_flight_qemu.elf").resolve()
-RUNNER = ROOT / "firmware" / "port" / "qemu-m4" / "run-flight.sh"
 
 ARM_DISARM = mavutil.mavlink.MAV_CMD_COMPONENT_ARM_DISARM
 KILL_MAGIC = 21196  # param2 of a disarm that stops the motors whatever the state (docs/link.md)
@@ -40,92 +30,31 @@ REAL32 = mavutil.mavlink.MAV_PARAM_TYPE_REAL32
 STOP_PULSE_US = 1000  # 5 % duty of the paper's 50 Hz ESC frame (Table 2)
 
 
-@pytest.fixture(scope="module")
-def image() -> Path:
-    missing = None
-    if shutil.which("qemu-system-arm") is None:
-        missing = "qemu-system-arm is not installed"
-    elif not IMAGE.is_file():
-        missing = f"no flight image at {IMAGE} (make arm-build)"
-    if missing is not None:
-        if os.environ.get("QZ_REQUIRE_ARM") == "1":
-            pytest.fail(f"QZ_REQUIRE_ARM=1 but {missing}")
-        pytest.skip(missing)
-    return IMAGE
-
-
-def free_tcp_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 class Flight:
-    """The image under QEMU with a pymavlink connection to its UART; stop() always ends QEMU."""
-
-    BOOT_TIMEOUT_S = 15.0
+    """The image under QEMU (quetzal.hil.board.QemuProcess) with a pymavlink connection to its
+    UART; stop() always ends QEMU."""
 
     def __init__(self, image: Path, workdir: Path, params: str = "params.bin"):
-        self.lines: queue.Queue[str] = queue.Queue()
-        self.output: list[str] = []
-        self.proc = None
         self.conn = None
-        for _attempt in range(3):  # another process may take the free port before QEMU binds it
-            self.port = free_tcp_port()
-            self.proc = subprocess.Popen(
-                [str(RUNNER), "--tcp", str(self.port), "--params", params, str(image)], cwd=workdir,
-                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-            threading.Thread(target=self._read, args=(self.proc,), daemon=True).start()
-            if self._booted():
-                break
-            self._end_qemu()
-        else:
-            pytest.fail(f"QEMU did not boot the flight image:\n{self.log()}")
-        # QEMU listens before the guest runs, so the boot line means the socket is up.
         try:
-            self.conn = mavutil.mavlink_connection(f"tcp:127.0.0.1:{self.port}", source_system=255,
+            self.qemu = QemuProcess(image, workdir, params)
+        except BoardError as e:
+            pytest.fail(str(e))
+        try:
+            self.conn = mavutil.mavlink_connection(f"tcp:127.0.0.1:{self.qemu.ports[0]}", source_system=255,
                                                    source_component=190)
         except BaseException:
-            self._end_qemu()
+            self.qemu.end()
             raise
 
-    def _read(self, proc) -> None:
-        for line in proc.stdout:
-            self.lines.put(line.rstrip("\n"))
-
-    def _booted(self) -> bool:
-        end = time.monotonic() + self.BOOT_TIMEOUT_S
-        while time.monotonic() < end:
-            try:
-                line = self.lines.get(timeout=0.1)
-            except queue.Empty:
-                if self.proc.poll() is not None and self.lines.empty():
-                    return False
-                continue
-            self.output.append(line)
-            if line.startswith("qz_flight_qemu:"):
-                return True
-        return False
-
     def log(self) -> str:
-        while not self.lines.empty():
-            self.output.append(self.lines.get())
-        return "\n".join(self.output)
-
-    def _end_qemu(self) -> None:
-        if self.proc is not None and self.proc.poll() is None:
-            self.proc.terminate()
-            try:
-                self.proc.wait(timeout=5)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait(timeout=5)
+        return self.qemu.log()
 
     def stop(self) -> None:
         if self.conn is not None:
             self.conn.close()
             self.conn = None
-        self._end_qemu()
+        self.qemu.end()
 
     # ---------------------------------------------------------------- the ground's side
     def recv(self, kind, timeout: float = 3.0, condition=None):
@@ -162,8 +91,8 @@ class Flight:
 
 
 @pytest.fixture
-def flight(image, tmp_path):
-    f = Flight(image, tmp_path)
+def flight(flight_image, tmp_path):
+    f = Flight(flight_image, tmp_path)
     yield f
     f.stop()
 
@@ -240,8 +169,8 @@ def read_image(path: Path) -> dict[str, float]:
     return {name.rstrip(b"\0").decode(): value for name, value in records}
 
 
-def test_a_parameter_set_survives_a_restart(image, tmp_path):
-    first = Flight(image, tmp_path)
+def test_a_parameter_set_survives_a_restart(flight_image, tmp_path):
+    first = Flight(flight_image, tmp_path)
     try:
         echo = first.param_set("FS_LINK_TIMEOUT", 1.25)
         assert echo is not None and echo.param_value == pytest.approx(1.25), first.log()
@@ -250,7 +179,7 @@ def test_a_parameter_set_survives_a_restart(image, tmp_path):
     assert read_image(tmp_path / "params.bin")["FS_LINK_TIMEOUT"] == pytest.approx(1.25)
     assert not (tmp_path / "params.bin.tmp").exists()
 
-    second = Flight(image, tmp_path)
+    second = Flight(flight_image, tmp_path)
     try:
         assert "params.bin: loaded" in second.log()
         m = second.param_read("FS_LINK_TIMEOUT")

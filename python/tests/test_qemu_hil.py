@@ -12,8 +12,6 @@ QZ_REQUIRE_ARM=1 (make test), which makes that a failure.
 from __future__ import annotations
 
 import binascii
-import os
-import shutil
 import struct
 from pathlib import Path
 
@@ -27,25 +25,9 @@ from quetzal.sim.runner import run  # noqa: E402
 from quetzal.sim.scenario import parse_scenario, read_scenario_file  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
-BUILD = ROOT / os.environ.get("QZ_ARM_BUILD", "build/arm")
-IMAGE = (BUILD / "qz_flight_qemu.elf").resolve()
 STABILIZED = 3  # QzFlightMode, docs/modes.md
 T_ARM, T_THROTTLE, T_STEP, T_END = 1.5, 2.0, 4.0, 5.5
 CORRUPT_TICK = 2500
-
-
-@pytest.fixture(scope="module")
-def image() -> Path:
-    missing = None
-    if shutil.which("qemu-system-arm") is None:
-        missing = "qemu-system-arm is not installed"
-    elif not IMAGE.is_file():
-        missing = f"no flight image at {IMAGE} (make arm-build)"
-    if missing is not None:
-        if os.environ.get("QZ_REQUIRE_ARM") == "1":
-            pytest.fail(f"QZ_REQUIRE_ARM=1 but {missing}")
-        pytest.skip(missing)
-    return IMAGE
 
 
 def stand_step(log_rate_hz: float = 100.0):
@@ -69,8 +51,8 @@ def roll_pitch_deg(q: np.ndarray) -> np.ndarray:
 
 
 @pytest.fixture(scope="module")
-def flown(image, tmp_path_factory):
-    return run_hil(stand_step(), image, tmp_path_factory.mktemp("hil"), corrupt_ticks=(CORRUPT_TICK,))
+def flown(flight_image, tmp_path_factory):
+    return run_hil(stand_step(), flight_image, tmp_path_factory.mktemp("hil"), corrupt_ticks=(CORRUPT_TICK,))
 
 
 def window(log, a: float, b: float) -> np.ndarray:

@@ -8,17 +8,14 @@ the largest difference of the true attitude says whether the port flies what the
 from __future__ import annotations
 
 import dataclasses
-import os
-import shutil
 import sys
 import tempfile
 from pathlib import Path
 
 from quetzal.cli.common import UsageError, _output_dir, check_outputs
-from quetzal.cli.sim import _REPOSITORY, _scenario_path
+from quetzal.cli.sim import _scenario_path
 
 PROG = "quetzal hil"
-IMAGE_NAME = "qz_flight_qemu.elf"
 
 
 def register(sub) -> None:
@@ -33,8 +30,8 @@ def register(sub) -> None:
                     "attitude.png to --out. SCENARIO is a file or a name from scenarios/.")
     p.add_argument("scenario", metavar="SCENARIO", help="scenario file, or a name from scenarios/")
     p.add_argument("--out", metavar="DIR", help="directory for hil.npz and attitude.png (default: out/hil/NAME)")
-    p.add_argument("--image", metavar="ELF", help=f"the flight image (default: $QZ_ARM_BUILD/{IMAGE_NAME}, "
-                                                  f"QZ_ARM_BUILD defaulting to the repository's build/arm)")
+    p.add_argument("--image", metavar="ELF", help="the flight image (default: $QZ_ARM_BUILD/qz_flight_qemu.elf, "
+                                                  "QZ_ARM_BUILD defaulting to the repository's build/arm)")
     p.add_argument("--params", metavar="PARAMS.json",
                    help="lay a `quetzal params` file's firmware.gyro/esc/acc tables over the scenario's [firmware]")
     p.add_argument("--set", metavar="KEY=VALUE", action="append", default=[], dest="assignments",
@@ -47,15 +44,12 @@ def register(sub) -> None:
 
 def _image(text: str | None) -> Path:
     """The flight image to boot; a UsageError if it, or QEMU, is missing (before any work)."""
-    if text:
-        path = Path(text)
-    else:
-        path = _REPOSITORY / os.environ.get("QZ_ARM_BUILD", "build/arm") / IMAGE_NAME
-    if shutil.which("qemu-system-arm") is None:
-        # make arm-build does not install QEMU; make deps (tools/ensure-deps.sh) does.
-        raise UsageError("qemu-system-arm is not installed (make deps installs it; run make arm-build)", PROG)
-    if not path.is_file():
-        raise UsageError(f"no flight image at {path} (run make arm-build)", PROG)
+    from quetzal.hil import board
+
+    path = Path(text) if text else board.default_image()
+    reason = board.missing(path)
+    if reason is not None:
+        raise UsageError(reason, PROG)
     return path
 
 
