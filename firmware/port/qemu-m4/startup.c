@@ -7,6 +7,8 @@
 #include <stdint.h>
 #include <stdlib.h>
 
+#include "semihost.h"
+
 /* From mps2_an386.ld. */
 extern uint32_t __data_start__[];
 extern uint32_t __data_end__[];
@@ -44,15 +46,12 @@ void _fini(void)
 #define QZ_SCB_HFSR (*(volatile uint32_t *)0xE000ED2Cu)
 
 enum {
-    QZ_SEMIHOST_WRITE0 = 0x04,
-    QZ_SEMIHOST_EXIT_EXTENDED = 0x20,
     QZ_ADP_STOPPED_APPLICATION_EXIT = 0x20026,
     /* Exit status after an exception, as a shell reports a signal: 128 + number. */
     QZ_FAULT_STATUS_BASE = 128,
 };
 
-/* An Angel semihosting call; QEMU traps the BKPT 0xAB in Thumb state. */
-static uint32_t qz_semihost(uint32_t op, const void *arg)
+uint32_t qz_semihost(uint32_t op, const void *arg)
 {
     uint32_t result;
     __asm__ __volatile__("mov r0, %1\n\t"

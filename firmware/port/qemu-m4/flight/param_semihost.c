@@ -9,41 +9,26 @@
  */
 #include <string.h>
 
+#include "../semihost.h"
 #include "flight_board.h"
 
 enum {
-    SYS_OPEN = 0x01,
-    SYS_CLOSE = 0x02,
-    SYS_WRITE0 = 0x04,
-    SYS_WRITE = 0x05,
-    SYS_READ = 0x06,
-    SYS_FLEN = 0x0C,
-    SYS_RENAME = 0x0F,
-    SYS_GET_CMDLINE = 0x15,
     OPEN_RB = 1, /* fopen mode index: "r" 0, "rb" 1, ..., "w" 4, "wb" 5 */
     OPEN_WB = 5,
 };
 
-/* An Angel semihosting call: QEMU traps BKPT 0xAB in Thumb state; r0 the operation, r1 the
- * argument block, the result back in r0. */
-static int32_t semihost(uint32_t op, const void *args)
-{
-    register uint32_t r0 __asm__("r0") = op;
-    register const void *r1 __asm__("r1") = args;
-    __asm__ __volatile__("bkpt 0xab" : "+r"(r0) : "r"(r1) : "memory");
-    return (int32_t)r0;
-}
+static int32_t semihost(uint32_t op, const void *args) { return (int32_t)qz_semihost(op, args); }
 
 static int32_t file_open(const char *path, uint32_t mode)
 {
     const uint32_t args[3] = {(uint32_t)(uintptr_t)path, mode, (uint32_t)strlen(path)};
-    return semihost(SYS_OPEN, args);
+    return semihost(QZ_SEMIHOST_OPEN, args);
 }
 
 static void file_close(int32_t handle)
 {
     const uint32_t args[1] = {(uint32_t)handle};
-    (void)semihost(SYS_CLOSE, args);
+    (void)semihost(QZ_SEMIHOST_CLOSE, args);
 }
 
 /* Read and write return the count of bytes NOT transferred. */
@@ -62,11 +47,11 @@ static int load(void *ctx, float *values, size_t n)
         return 0;
     }
     const uint32_t flen[1] = {(uint32_t)h};
-    int32_t size = semihost(SYS_FLEN, flen);
+    int32_t size = semihost(QZ_SEMIHOST_FLEN, flen);
     if (size < 0 || (size_t)size > sizeof f->image) {
         size = (int32_t)sizeof f->image; /* too long to be an image: the CRC check refuses it */
     }
-    const int32_t left = file_transfer(SYS_READ, h, f->image, (size_t)size);
+    const int32_t left = file_transfer(QZ_SEMIHOST_READ, h, f->image, (size_t)size);
     file_close(h);
     const size_t got = left >= 0 && left <= size ? (size_t)(size - left) : 0u;
     /* values[] comes filled with the defaults, which the parameters the image lacks keep. */
@@ -92,11 +77,11 @@ static int save(void *ctx, const float *values, size_t n)
         f->save_failures++;
         return -1;
     }
-    const int32_t left = file_transfer(SYS_WRITE, h, f->image, len);
+    const int32_t left = file_transfer(QZ_SEMIHOST_WRITE, h, f->image, len);
     file_close(h);
     const uint32_t rename[4] = {(uint32_t)(uintptr_t)f->tmp_path, (uint32_t)strlen(f->tmp_path),
                                 (uint32_t)(uintptr_t)f->path, (uint32_t)strlen(f->path)};
-    if (left != 0 || semihost(SYS_RENAME, rename) != 0) {
+    if (left != 0 || semihost(QZ_SEMIHOST_RENAME, rename) != 0) {
         f->save_failures++;
         return -1;
     }
@@ -116,13 +101,13 @@ QzParamStore flight_param_store(FlightParamFile *file, const char *path)
     return (QzParamStore){file, load, save};
 }
 
-void flight_semihost_print(const char *text) { (void)semihost(SYS_WRITE0, text); }
+void flight_semihost_print(const char *text) { (void)semihost(QZ_SEMIHOST_WRITE0, text); }
 
 bool flight_semihost_arg(unsigned index, char *buf, size_t cap)
 {
     char line[FLIGHT_PATH_MAX + 80];
     uint32_t args[2] = {(uint32_t)(uintptr_t)line, (uint32_t)sizeof line};
-    if (cap == 0u || semihost(SYS_GET_CMDLINE, args) != 0) {
+    if (cap == 0u || semihost(QZ_SEMIHOST_GET_CMDLINE, args) != 0) {
         return false;
     }
     line[args[1] < sizeof line ? args[1] : sizeof line - 1u] = '\0';
