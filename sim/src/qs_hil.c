@@ -36,19 +36,8 @@ int qs_hil_init(QsHil *hil, const QsScenario *sc, char *err, size_t err_len)
         return -1;
     }
     memset(hil, 0, sizeof *hil);
-    hil->plant = sc->plant;
     hil->esc = sc->firmware.esc;
-    /* The ESCs latch at the frame rate the board drives them at (as qs_sitl: the scenario's plant
-     * may have been set up for another). */
-    QsVehicleParams vp = sc->plant.vehicle;
-    vp.esc_rate_hz = (double)qz_esc_frame_rate_hz(&hil->esc, (float)rate_hz);
-    if (vp.esc_rate_hz != sc->plant.vehicle.esc_rate_hz &&
-        qs_plant_init(&hil->plant, &vp, &sc->plant.mount, sc->plant.max_step_s, err, err_len) != 0) {
-        return -1;
-    }
-    QsImuParams imu = sc->imu;
-    imu.sample_rate_hz = rate_hz; /* one IMU sample per tick */
-    if (qs_imu_init(&hil->imu, &imu, sc->seed, err, err_len) != 0) {
+    if (qs_script_rig(sc, &hil->esc, rate_hz, &hil->plant, &hil->imu, err, err_len) != 0) {
         return -1;
     }
     hil->commands = sc->commands;

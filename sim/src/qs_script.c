@@ -1,4 +1,4 @@
-/* Script playback shared by qs_run and qs_sitl (see qs_script.h). */
+/* Script playback shared by qs_run, qs_sitl and qs_hil, and the steppers' plant and IMU set-up (see qs_script.h). */
 #include "qs_script.h"
 #include "qs_error.h"
 
@@ -92,4 +92,19 @@ uint64_t qs_round_us(double t_s)
     const double x = t_s * 1e6;
     const uint64_t k = (uint64_t)x;
     return x - (double)k >= 0.5 ? k + 1u : k;
+}
+
+int qs_script_rig(const QsScenario *sc, const QzEscSettings *esc, double rate_hz, QsPlant *plant, QsImu *imu,
+                  char *err, size_t err_len)
+{
+    *plant = sc->plant;
+    QsVehicleParams vp = sc->plant.vehicle;
+    vp.esc_rate_hz = (double)qz_esc_frame_rate_hz(esc, (float)rate_hz);
+    if (vp.esc_rate_hz != sc->plant.vehicle.esc_rate_hz &&
+        qs_plant_init(plant, &vp, &sc->plant.mount, sc->plant.max_step_s, err, err_len) != 0) {
+        return -1;
+    }
+    QsImuParams imu_params = sc->imu;
+    imu_params.sample_rate_hz = rate_hz;
+    return qs_imu_init(imu, &imu_params, sc->seed, err, err_len);
 }

@@ -17,7 +17,6 @@ int qs_sitl_init(QsSitl *sitl, const QsScenario *sc, const QzParamStore *store, 
         return -1;
     }
     memset(sitl, 0, sizeof *sitl);
-    sitl->plant = sc->plant;
     if (qz_node_init(&sitl->node, store, system_id) != QZ_OK) {
         return qs_fail(err, err_len, "the firmware refused its parameters (qz_node_init)");
     }
@@ -25,17 +24,8 @@ int qs_sitl_init(QsSitl *sitl, const QsScenario *sc, const QzParamStore *store, 
     if (!(rate_hz > 0.0 && rate_hz <= 100000.0)) {
         return qs_fail(err, err_len, "the firmware's IMU rate %g Hz is not in (0, 100000]", rate_hz);
     }
-    /* The plant's ESCs latch at the frame rate the firmware's parameters give (they may differ from
-     * the scenario's [firmware.esc]), so the plant is re-derived from the scenario's parameters. */
-    QsVehicleParams vp = sc->plant.vehicle;
-    vp.esc_rate_hz = (double)qz_esc_frame_rate_hz(&sitl->node.vehicle.settings.esc, (float)rate_hz);
-    if (vp.esc_rate_hz != sc->plant.vehicle.esc_rate_hz &&
-        qs_plant_init(&sitl->plant, &vp, &sc->plant.mount, sc->plant.max_step_s, err, err_len) != 0) {
-        return -1;
-    }
-    QsImuParams imu = sc->imu;
-    imu.sample_rate_hz = rate_hz; /* one IMU sample per tick */
-    if (qs_imu_init(&sitl->imu, &imu, sc->seed, err, err_len) != 0) {
+    /* The firmware's parameters set the ESC frame rate and the tick, not the scenario's [firmware]. */
+    if (qs_script_rig(sc, &sitl->node.vehicle.settings.esc, rate_hz, &sitl->plant, &sitl->imu, err, err_len) != 0) {
         return -1;
     }
     sitl->commands = sc->commands;
