@@ -57,36 +57,35 @@ def _read_json(path: str) -> dict:
         raise UsageError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno})", PROG) from None
 
 
-def _chain(scenario: str | None):
-    from quetzal.calib import params
+def _scenario(path: str | None):
+    """--scenario, loaded once for both the ADC chain and the estimator rate (None without it)."""
+    if path is None:
+        return None
+    from quetzal import sim
     from quetzal.cli import UsageError, _scenario_path
 
-    base = params.default_chain()
-    if scenario is None:
-        return base
-    from quetzal import sim
-
     try:
-        sc = sim.load_scenario(_scenario_path(scenario))
+        return sim.load_scenario(_scenario_path(path))
     except sim.ScenarioError as exc:
         raise UsageError(str(exc), PROG) from None
+
+
+def _chain(sc):
+    from quetzal.calib import params
+
+    base = params.default_chain()
+    if sc is None:
+        return base
     # Only its analog chain is used: its calibration is what the parameter file replaces.
     return params.chain_from_scenario_gyro(dict(sc.firmware.gyro), base)
 
 
-def _estimator_rate(args) -> float:
+def _estimator_rate(args, sc) -> float:
     """The estimator's update rate: --estimator-rate, --scenario's firmware, or the C default."""
     if args.estimator_rate is not None:
         return args.estimator_rate
-    if args.scenario is not None:
-        from quetzal import sim
-        from quetzal.cli import UsageError, _scenario_path
-
-        try:
-            fw = sim.load_scenario(_scenario_path(args.scenario)).firmware
-        except sim.ScenarioError as exc:
-            raise UsageError(str(exc), PROG) from None
-        return fw.rate_hz / fw.vehicle.get("ahrs_divider", 1)
+    if sc is not None:
+        return sc.firmware.rate_hz / sc.firmware.vehicle.get("ahrs_divider", 1)
     from quetzal.core import lib
 
     s = lib.qz_vehicle_default_settings()
@@ -103,13 +102,14 @@ def run(args) -> int:
     motors = _read_json(args.motors) if args.motors else None
     acc = _read_json(args.acc) if getattr(args, "acc", None) else None
     lat = _read_json(args.latency) if getattr(args, "latency", None) else None
-    chain = _chain(args.scenario)
+    sc = _scenario(args.scenario)
+    chain = _chain(sc)
     sources = {"gyro": args.calibration, **({"motors": args.motors} if args.motors else {}),
                **({"chain": args.scenario} if args.scenario else {}), **({"acc": args.acc} if acc else {}),
                **({"latency": args.latency} if lat is not None else {})}
     try:
         doc = params.params_document(cal, chain, motors, sources, acc=acc, latency=lat,
-                                     estimator_rate_hz=_estimator_rate(args) if lat is not None else 1000.0)
+                                     estimator_rate_hz=_estimator_rate(args, sc) if lat is not None else None)
     except params.ParamsError as exc:
         raise UsageError(str(exc), PROG) from None
     text = json.dumps(doc, indent=1) + "\n"

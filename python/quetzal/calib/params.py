@@ -200,8 +200,9 @@ def ahrs_from_latency(doc: dict, estimator_rate_hz: float, what: str = "latency"
 
 def params_document(cal: dict, chain: Chain, motors: dict | None = None, sources: dict | None = None,
                     acc: dict | None = None, acc_chain: Chain | None = None, latency: dict | None = None,
-                    estimator_rate_hz: float = 1000.0) -> dict:
-    """The parameter file (format_version 1) as a JSON-ready dict."""
+                    estimator_rate_hz: float | None = None) -> dict:
+    """The parameter file (format_version 1) as a JSON-ready dict; estimator_rate_hz is needed with
+    a latency document (the setting is the delay less half the estimator's period)."""
     cal_matrix, cal_bias, notes = gyro_in_readings(cal, chain, (sources or {}).get("gyro", "calibration"))
     gyro = {"cal_matrix": [[_g(v) for v in row] for row in cal_matrix], "cal_bias": [_g(v) for v in cal_bias]}
     if cal.get("raw_unit") == "counts":
@@ -223,6 +224,8 @@ def params_document(cal: dict, chain: Chain, motors: dict | None = None, sources
                                    zero_rate_v=list(ac.zero_rate_v), sensitivity_v_per_unit=list(ac.sensitivity_v_per_unit))
         notes.append(f"acc: the {acc.get('model', '?')} fit, cal_matrix in m/s^2 per reading unit")
     if latency is not None:
+        if estimator_rate_hz is None:
+            raise ParamsError("a latency calibration needs the estimator's rate (estimator_rate_hz)")
         firmware["ahrs"], ahrs_notes = ahrs_from_latency(latency, estimator_rate_hz,
                                                          (sources or {}).get("latency", "latency"))
         notes += ahrs_notes
