@@ -234,7 +234,8 @@ def calibrate_latency(records, axis: str | None = None, *, max_delay_s: float = 
     rates = np.array([lg.sample_rate_hz for lg in logs])
     if np.ptp(rates) > RATE_MISMATCH * rates.min():
         raise LatencyError("the logs have different sample rates (" + ", ".join(f"{r:.4g}" for r in rates)
-                           + " Hz): the setting depends on the rate, so calibrate at the rate the firmware runs")
+                           + " Hz): calibrate them separately (the result's latency_s is for one log rate; "
+                           "quetzal params --latency works the setting out for the firmware's rate)")
     d = np.array([lg.delay_s for lg in logs])
     se = np.array([lg.delay_se_s for lg in logs])
     notes = []
