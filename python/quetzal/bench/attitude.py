@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from quetzal.bench import broad
+from quetzal.calib.latency import latency_setting
 
 G_STD = 9.80665  # m/s^2 per g, for Fusion's accelerometer unit
 PAPER_LOW_HZ = 10.0
@@ -207,7 +208,7 @@ def run_trial(trial: broad.Trial, repeats: int, available: set, notes: list) -> 
         notes.append(f"{trial.name}: {exc}; the latency row is skipped")
     # Our estimator integrates sample k as the mean rate over the interval ending at it, which already
     # lags the instantaneous rate by half a sample; only the rest is latency to predict away.
-    latency_s = min(max(delay_s - 0.5 / trial.rate_hz, 0.0), 0.1) if math.isfinite(delay_s) else math.nan
+    latency_s = latency_setting(delay_s, trial.rate_hz) if math.isfinite(delay_s) else math.nan
     runners = {"quetzal": lambda: run_quetzal(trial, repeats), "quetzal_delay": lambda: run_quetzal(trial, repeats, latency_s),
                "vqf": lambda: run_vqf(trial, repeats), "fusion": lambda: run_fusion(trial, repeats),
                "paper": lambda: run_paper(trial, repeats), "paper_10hz": lambda: run_paper(trial, repeats, PAPER_LOW_HZ)}

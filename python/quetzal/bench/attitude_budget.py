@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from quetzal.bench import broad
+from quetzal.calib.latency import latency_setting
 
 WINDOW_S = 0.1      # the gyro fit's averaging window: beats the reference's differentiation noise
 IDEAL_TAU_S = 6.0   # tau_acc with an ideal gyro: the general tune at rest, not rotation-adaptive
@@ -210,7 +211,7 @@ def trial_budget(trial: broad.Trial) -> TrialBudget:
     fixed = {"tau_acc_s": IDEAL_TAU_S, "tau_rate_ref_rad_s": 0.0}
     rmse = {
         "shipped": _estimate(trial.gyr, trial),
-        "latency": _estimate(trial.gyr, trial, latency_s=min(max(lag, 0.0), 0.1)),
+        "latency": _estimate(trial.gyr, trial, latency_s=latency_setting(gyro_delay, trial.rate_hz)),
         "calibrated": _estimate(calibrated, trial),
         "ideal_gyro_late": _estimate(late, trial, **fixed),
         "ideal_gyro": _estimate(ideal, trial, **fixed),
