@@ -3,33 +3,11 @@
 #include <time.h>
 
 #include "qz_test.h"
+#include "qs_test_imu.h"
 #include "qzsim/qs_imu.h"
 
 static const double kPi = 3.14159265358979323846;
 static const double kZero[3] = {0.0, 0.0, 0.0};
-
-/* Defaults with noise and random walk off (and, if ideal, every other error term too). */
-static QsImuParams params(bool ideal, double rate_hz)
-{
-    QsImuParams p;
-    qs_imu_default_params(&p);
-    QsSensorParams *sensors[2] = {&p.gyro, &p.acc};
-    for (int k = 0; k < 2; k++) {
-        QsSensorParams *s = sensors[k];
-        for (int i = 0; i < 3; i++) {
-            s->noise_density[i] = s->bias_rw_density[i] = 0.0;
-            if (ideal) {
-                s->scale[i] = 1.0;
-                s->bias[i] = s->temp_coeff[i] = 0.0;
-            }
-        }
-        if (ideal) {
-            memset(s->misalignment, 0, sizeof s->misalignment);
-        }
-    }
-    p.sample_rate_hz = rate_hz;
-    return p;
-}
 
 static QsImuSample gyro_sample(QsImu *imu, double x, double y, double z)
 {
@@ -41,7 +19,7 @@ static QsImuSample gyro_sample(QsImu *imu, double x, double y, double z)
 
 static void test_adc_maps_a_reading_to_the_nearest_count(void)
 {
-    const QsImuParams p = params(true, 10.0);
+    const QsImuParams p = qs_test_imu_params(true, 10.0);
     QsImu imu;
     QZ_CHECK(qs_imu_init(&imu, &p, 1, NULL, 0) == 0);
     const double lsb = 3.3 / 1023.0 / 0.002; /* deg/s per count: 1.613 */
@@ -73,7 +51,7 @@ static void test_adc_maps_a_reading_to_the_nearest_count(void)
 
 static void test_adc_saturates_at_both_rails_without_wrapping(void)
 {
-    QsImuParams p = params(true, 10.0);
+    QsImuParams p = qs_test_imu_params(true, 10.0);
     QsImu imu;
     QZ_CHECK(qs_imu_init(&imu, &p, 1, NULL, 0) == 0);
     const double big[4] = {980.0 * kPi / 180.0, 1e4, 1e300, INFINITY};
@@ -92,7 +70,7 @@ static void test_adc_saturates_at_both_rails_without_wrapping(void)
 
 static void test_error_terms_enter_as_the_header_formula_says(void)
 {
-    QsImuParams p = params(true, 10.0);
+    QsImuParams p = qs_test_imu_params(true, 10.0);
     const double sc[3] = {1.1, 0.9, 1.2}, b[3] = {0.5, -1.0, 2.0}, tc[3] = {0.1, -0.2, 0.05};
     const double m[3][3] = {{7.0, 0.01, -0.02}, {0.03, 7.0, 0.04}, {-0.05, 0.06, 7.0}};
     memcpy(p.gyro.misalignment, m, sizeof m); /* the 7s on the diagonal must be ignored */
@@ -171,7 +149,7 @@ static void test_default_gyros_reproduce_the_papers_calibration_fits(void)
      * Sxx = 2750 and sum |x - 25| = 150 the slope is within q*150/2750 and the intercept
      * within q + 25 * that. */
     const double q = 0.5 * 3.3 / 1023.0 / 0.002, dm = q * 150.0 / 2750.0, db = q + 25.0 * dm;
-    QsImuParams p = params(false, 10.0);
+    QsImuParams p = qs_test_imu_params(false, 10.0);
     QsImu imu;
     QZ_CHECK(qs_imu_init(&imu, &p, 7, NULL, 0) == 0);
     for (int a = 0; a < 3; a++) {

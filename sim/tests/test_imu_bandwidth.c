@@ -3,6 +3,7 @@
 #include <string.h>
 
 #include "qz_test.h"
+#include "qs_test_imu.h"
 #include "qzsim/qs_imu.h"
 
 static const double kPi = 3.14159265358979323846;
@@ -11,21 +12,9 @@ static const double kZero[3] = {0.0, 0.0, 0.0};
 /* An ideal sensor (unit gain, no errors, no noise), so reading = unit_per_si * filtered input. */
 static QsImuParams ideal(double rate_hz, double gyro_hz, double acc_hz)
 {
-    QsImuParams p;
-    qs_imu_default_params(&p);
-    QsSensorParams *sensors[2] = {&p.gyro, &p.acc};
-    for (int k = 0; k < 2; k++) {
-        QsSensorParams *s = sensors[k];
-        for (int i = 0; i < 3; i++) {
-            s->noise_density[i] = s->bias_rw_density[i] = 0.0;
-            s->scale[i] = 1.0;
-            s->bias[i] = s->temp_coeff[i] = 0.0;
-        }
-        memset(s->misalignment, 0, sizeof s->misalignment);
-    }
+    QsImuParams p = qs_test_imu_params(true, rate_hz);
     p.gyro.bandwidth_hz = gyro_hz;
     p.acc.bandwidth_hz = acc_hz;
-    p.sample_rate_hz = rate_hz;
     return p;
 }
 
