@@ -16,7 +16,7 @@ from quetzal.core import ffi, lib
 from quetzal.sim import structs
 from quetzal.sim.scenario import Scenario, load_scenario
 from quetzal.sim.schema import ScenarioError
-from quetzal.sitl.params_file import ParamFile
+from quetzal.sitl.params_file import ParamFile, ParamFileError
 
 __all__ = ["Engine", "SitlError", "scenario_overlay"]
 
@@ -38,7 +38,10 @@ class Engine:
             raise SitlError(str(e)) from None
         if not 1 <= system_id <= 255:
             raise SitlError(f"system id must be 1..255, got {system_id}")
-        self.params = ParamFile(params_path, scenario_overlay(self._built.scenario.firmware))
+        try:  # strict: a mistyped or unreadable file (ARM_CHECKS is in it) is no file to fly with
+            self.params = ParamFile(params_path, scenario_overlay(self._built.scenario.firmware), strict=True)
+        except ParamFileError as e:
+            raise SitlError(str(e)) from None
         # cffi callbacks: kept on self so they live as long as the C struct that points at them.
         self._load_cb = ffi.callback("int(void *, float *, size_t)", self._load, error=-1)
         self._save_cb = ffi.callback("int(void *, const float *, size_t)", self._save, error=-1)
