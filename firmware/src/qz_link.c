@@ -45,7 +45,7 @@ const uint16_t qz_crc_table[256] = {
 void qz_link_init(QzLinkState *l, uint8_t system_id)
 {
     memset(l, 0, sizeof *l);
-    l->rx_status.parse_state = MAVLINK_PARSE_STATE_IDLE;
+    qz_frame_reset(&l->framer);
     l->system_id = system_id;
     l->param_list_next = -1;
 }
@@ -70,8 +70,6 @@ void qz_link_begin_tick(QzLinkState *l, uint64_t time_us)
 {
     l->tx_status.signing = l->signing_on ? &l->signing : NULL;
     l->tx_status.signing_streams = NULL;
-    l->rx_status.signing = NULL; /* qz_link_rx.c checks signatures itself, to tell the failures apart */
-    l->rx_status.signing_streams = NULL;
     if (!l->signing_on) {
         return;
     }

@@ -56,6 +56,19 @@ typedef struct {
     char text[QZ_TEXT_LEN];       /* not NUL-terminated when full, as the message allows */
 } QzTextReply;
 
+/* A byte stream's framing state (qz_link_frame.c): the bytes of a frame that has not wholly
+ * arrived yet, and when the last byte came. */
+typedef struct {
+    uint8_t carry[MAVLINK_MAX_PACKET_LEN];
+    uint16_t carry_len;
+    uint64_t last_byte_us;
+} QzFramer;
+
+/* A stream's incomplete frame is dropped (and its bytes scanned again) after this long with no new
+ * byte: far longer than the gaps inside one frame on a radio or a USB serial adapter (its latency
+ * timer holds bytes back up to 16 ms), far shorter than the link-loss failsafe. */
+#define QZ_FRAME_IDLE_US 50000u
+
 /* The bytes of one tick's transmission. */
 typedef struct {
     uint8_t *buf;
@@ -66,10 +79,9 @@ typedef struct {
 typedef struct {
     /* mavlink_message_t is packed; aligned here so the payload's fields are at their natural
      * alignment for the decoders (a Cortex-M4 faults on unaligned float loads). */
-    _Alignas(8) mavlink_message_t rx_msg;  /* the frame being parsed; complete when qz_link_next
-                                              returns true, until the next call (no copy out) */
+    _Alignas(8) mavlink_message_t rx_msg;  /* the frame qz_link_next returned, until its next call */
     _Alignas(8) mavlink_message_t tx_msg;  /* the frame being packed */
-    mavlink_status_t rx_status;
+    QzFramer framer;              /* the byte stream's; datagrams need none */
     mavlink_status_t tx_status;   /* .signing points at signing while it is on (set each tick) */
     mavlink_signing_t signing;
     mavlink_signing_streams_t streams;
@@ -125,10 +137,21 @@ bool qz_link_reply(QzLinkState *l, const QzReply *reply);
 /* Queues a STATUSTEXT (cut at 50 characters); false (and counted) when the queue is full. */
 bool qz_link_text(QzLinkState *l, uint8_t severity, const char *text);
 
-/* qz_link_rx.c: frames rx[*pos..len) up to the next complete message (in l->rx_msg) and returns
- * true, *authenticated false only for an unsigned frame while signing is on. Frames with a bad
- * checksum, a bad signature or a replayed timestamp are counted and skipped. */
-bool qz_link_next(QzLinkState *l, const uint8_t *rx, size_t len, size_t *pos, bool *authenticated);
+/* qz_link_frame.c: the next whole, CRC-checked frame into msg (true), *pos after it; whatever
+ * fails a check is abandoned and the bytes after its start byte are scanned again.
+ * qz_frame_datagram: d[0..n) is one datagram, in which every frame is whole.
+ * qz_frame_stream: rx[0..n) continues a byte stream (n = 0: a tick with no byte, when an incomplete
+ * frame held for QZ_FRAME_IDLE_US is given up). Bad checksums count in *crc_errors. */
+void qz_frame_reset(QzFramer *f);
+bool qz_frame_datagram(const uint8_t *d, size_t n, size_t *pos, mavlink_message_t *msg, uint32_t *crc_errors);
+bool qz_frame_stream(QzFramer *f, const uint8_t *rx, size_t n, size_t *pos, uint64_t time_us,
+                     mavlink_message_t *msg, uint32_t *crc_errors);
+
+/* qz_link_rx.c: the next message of rx[*pos..len) (a datagram, or the stream's next bytes) in
+ * l->rx_msg and true, *authenticated false only for an unsigned frame while signing is on. Frames
+ * with a bad signature or a replayed timestamp are counted and skipped. */
+bool qz_link_next(QzLinkState *l, const uint8_t *rx, size_t len, size_t *pos, bool datagram, uint64_t time_us,
+                  bool *authenticated);
 
 /* Text building without printf (the core has no stdio): a bounded, NUL-terminated line. */
 typedef struct {

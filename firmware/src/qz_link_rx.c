@@ -1,9 +1,7 @@
 /*
- * Frames in: MAVLink 2 (and 1) framing with the library's re-entrant parser (header and payload
- * bytes taken in one pass each, below), then our own signature policy. The parser runs without signing state, so it
- * only frames and checks the CRC; signatures are verified here, on the link's own signing and
- * stream tables, which lets a forged signature and a replayed timestamp be counted apart, and
- * compares the signature in constant time (below).
+ * Frames in: MAVLink 2 (and 1) frames from qz_link_frame.c, then our own signature policy,
+ * verified on the link's own signing and stream tables, which lets a forged signature and a
+ * replayed timestamp be counted apart, and compares the signature in constant time (below).
  */
 #include "qz_link_priv.h"
 
@@ -97,95 +95,20 @@ static bool verify(QzLinkState *l, const mavlink_message_t *msg)
     return false;
 }
 
-/* take_header and take_payload stand in for the parser's states where it only stores and checksums
- * bytes; the parser's length check against MAVLINK_MAX_PAYLOAD_LEN is compiled out at 255. */
-_Static_assert(MAVLINK_MAX_PAYLOAD_LEN >= 255, "the parser would check the length byte: take_header does not");
-
-/*
- * A whole MAVLink 2 header (STX and the nine bytes after it) when rx holds it and the parser is
- * between frames: what the parser's header states do to those bytes, in one pass. Anything else
- * (MAVLink 1, a header split across ticks, an incompatibility flag we do not know) is left to the
- * parser, byte by byte.
- */
-static bool take_header(QzLinkState *l, const uint8_t *h, size_t n)
+bool qz_link_next(QzLinkState *l, const uint8_t *rx, size_t len, size_t *pos, bool datagram, uint64_t time_us,
+                  bool *authenticated)
 {
-    mavlink_status_t *st = &l->rx_status;
-    if (n < MAVLINK_CORE_HEADER_LEN + 1u || h[0] != MAVLINK_STX || (h[2] & ~MAVLINK_IFLAG_MASK) != 0 ||
-        (st->parse_state != MAVLINK_PARSE_STATE_IDLE && st->parse_state != MAVLINK_PARSE_STATE_UNINIT)) {
-        return false;
-    }
-    mavlink_message_t *m = &l->rx_msg;
-    m->magic = MAVLINK_STX;
-    m->len = h[1];
-    m->incompat_flags = h[2];
-    m->compat_flags = h[3];
-    m->seq = h[4];
-    m->sysid = h[5];
-    m->compid = h[6];
-    m->msgid = (uint32_t)h[7] | (uint32_t)h[8] << 8 | (uint32_t)h[9] << 16;
-    uint16_t crc = X25_INIT_CRC;
-    for (size_t i = 1; i <= MAVLINK_CORE_HEADER_LEN; i++) {
-        crc_accumulate(h[i], &crc);
-    }
-    m->checksum = crc;
-    st->flags = (uint8_t)(st->flags & ~MAVLINK_STATUS_FLAG_IN_MAVLINK1);
-    st->packet_idx = 0;
-    st->parse_state = m->len > 0u ? MAVLINK_PARSE_STATE_GOT_MSGID3 : MAVLINK_PARSE_STATE_GOT_PAYLOAD;
-    st->msg_received = MAVLINK_FRAMING_INCOMPLETE;
-    return true;
-}
-
-/*
- * The payload bytes of the frame being parsed, as many as rx holds, in one pass: what the parser
- * does to each of them (store, checksum, and at the last one move to GOT_PAYLOAD), without its
- * per-byte dispatch, which costs several times the checksum. The checksum bytes (which end the
- * frame: zero fill, CRC extra, the message table) and the signature go through the parser.
- */
-static size_t take_payload(QzLinkState *l, const uint8_t *rx, size_t n)
-{
-    mavlink_status_t *st = &l->rx_status;
-    size_t k = (size_t)(l->rx_msg.len - st->packet_idx);
-    k = k < n ? k : n;
-    uint8_t *payload = (uint8_t *)_MAV_PAYLOAD_NON_CONST(&l->rx_msg) + st->packet_idx;
-    uint16_t crc = l->rx_msg.checksum;
-    for (size_t i = 0; i < k; i++) {
-        payload[i] = rx[i];
-        crc_accumulate(rx[i], &crc);
-    }
-    l->rx_msg.checksum = crc;
-    st->packet_idx = (uint8_t)(st->packet_idx + k);
-    if (st->packet_idx == l->rx_msg.len) {
-        st->parse_state = MAVLINK_PARSE_STATE_GOT_PAYLOAD;
-    }
-    st->msg_received = MAVLINK_FRAMING_INCOMPLETE;
-    return k;
-}
-
-bool qz_link_next(QzLinkState *l, const uint8_t *rx, size_t len, size_t *pos, bool *authenticated)
-{
-    while (*pos < len) {
-        if (l->rx_status.parse_state == MAVLINK_PARSE_STATE_GOT_MSGID3 &&
-            l->rx_status.packet_idx < l->rx_msg.len) {
-            size_t k = take_payload(l, rx + *pos, len - *pos);
-            *pos += k;
-            l->stats.rx_bytes += (uint32_t)k;
-            continue;
+    size_t start = *pos;
+    for (;;) {
+        if (*pos >= len && (datagram || l->framer.carry_len == 0u)) {
+            return false; /* all read, nothing held: the usual end of a tick's bytes, without a call */
         }
-        if (take_header(l, rx + *pos, len - *pos)) {
-            *pos += MAVLINK_CORE_HEADER_LEN + 1u;
-            l->stats.rx_bytes += MAVLINK_CORE_HEADER_LEN + 1u;
-            continue;
-        }
-        uint8_t c = rx[(*pos)++];
-        l->stats.rx_bytes++;
-        /* Parsed in place, with no copy out: the frame is handled before the next call. */
-        uint8_t r = mavlink_frame_char_buffer(&l->rx_msg, &l->rx_status, c, NULL, NULL);
-        if (r == MAVLINK_FRAMING_INCOMPLETE) {
-            continue;
-        }
-        if (r != MAVLINK_FRAMING_OK) {
-            l->stats.rx_crc_errors++;
-            continue;
+        bool got = datagram ? qz_frame_datagram(rx, len, pos, &l->rx_msg, &l->stats.rx_crc_errors)
+                            : qz_frame_stream(&l->framer, rx, len, pos, time_us, &l->rx_msg, &l->stats.rx_crc_errors);
+        l->stats.rx_bytes += (uint32_t)(*pos - start);
+        start = *pos;
+        if (!got) {
+            return false;
         }
         l->stats.rx_messages++;
         bool is_signed = (l->rx_msg.incompat_flags & MAVLINK_IFLAG_SIGNED) != 0;
@@ -205,5 +128,4 @@ bool qz_link_next(QzLinkState *l, const uint8_t *rx, size_t len, size_t *pos, bo
         *authenticated = false;
         return true;
     }
-    return false;
 }

@@ -91,7 +91,7 @@ QzStatus qz_node_step(QzNode *node, const QzNodeInputs *in, QzNodeOutputs *out)
         return QZ_ERR_ARG;
     }
     if (node == NULL || in == NULL || in->tx == NULL || in->tx_capacity < QZ_NODE_TX_MIN_CAPACITY ||
-        (in->rx == NULL && in->rx_len > 0u)) {
+        (in->rx == NULL && in->rx_len > 0u) || (in->rx_datagrams == NULL && in->rx_datagram_count > 0u)) {
         memset(out, 0, sizeof *out);
         safe_outputs(node, out);
         return QZ_ERR_ARG;
@@ -106,10 +106,21 @@ QzStatus qz_node_step(QzNode *node, const QzNodeInputs *in, QzNodeOutputs *out)
     }
     l->params_changed = false;
 
+    /* The stream is read on a tick without bytes too while a frame is held: such a tick is what
+     * ends a frame that stopped halfway (qz_link_frame.c). */
     size_t pos = 0;
     bool authenticated = false;
-    while (in->rx != NULL && qz_link_next(l, in->rx, in->rx_len, &pos, &authenticated)) {
+    size_t rx_len = in->rx != NULL ? in->rx_len : 0u;
+    while ((rx_len > 0u || l->framer.carry_len > 0u) &&
+           qz_link_next(l, in->rx, rx_len, &pos, false, in->time_us, &authenticated)) {
         qz_node_handle(node, &l->rx_msg, authenticated, in->time_us);
+    }
+    for (size_t d = 0; d < in->rx_datagram_count; d++) {
+        const QzDatagram *dg = &in->rx_datagrams[d];
+        pos = 0;
+        while (dg->data != NULL && qz_link_next(l, dg->data, dg->len, &pos, true, in->time_us, &authenticated)) {
+            qz_node_handle(node, &l->rx_msg, authenticated, in->time_us);
+        }
     }
 
     QzVehicleInputs vin;

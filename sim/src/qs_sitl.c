@@ -36,8 +36,7 @@ int qs_sitl_init(QsSitl *sitl, const QsScenario *sc, const QzParamStore *store, 
 }
 
 /* One firmware tick at sitl->t_s, then the plant to the next tick. */
-static void tick(QsSitl *s, const uint8_t *rx, size_t rx_len, uint8_t *tx, size_t tx_capacity,
-                 size_t *tx_len)
+static void tick(QsSitl *s, const QsSitlRx *rx, uint8_t *tx, size_t tx_capacity, size_t *tx_len)
 {
     const double t = s->t_s;
     qs_script_play(&s->script, s->commands, s->n_commands, t, &s->plant, &s->imu);
@@ -53,8 +52,10 @@ static void tick(QsSitl *s, const uint8_t *rx, size_t rx_len, uint8_t *tx, size_
     memcpy(in.acc_counts, sample.acc_counts, sizeof in.acc_counts);
     in.battery_v = (float)s->plant.s.vbat_v;
     in.battery_a = (float)s->plant.s.ibat_a;
-    in.rx = rx;
-    in.rx_len = rx_len;
+    in.rx = rx != NULL ? rx->stream : NULL;
+    in.rx_len = rx != NULL ? rx->stream_len : 0u;
+    in.rx_datagrams = rx != NULL ? rx->datagrams : NULL;
+    in.rx_datagram_count = rx != NULL ? rx->n_datagrams : 0u;
     in.tx = tx;
     in.tx_capacity = tx_capacity;
     qz_node_step(&s->node, &in, &s->last);
@@ -70,13 +71,13 @@ static void tick(QsSitl *s, const uint8_t *rx, size_t rx_len, uint8_t *tx, size_
     s->t_s = (double)s->ticks * s->dt_s;
 }
 
-size_t qs_sitl_advance(QsSitl *sitl, double until_s, const uint8_t *rx, size_t rx_len, uint8_t *tx,
-                       size_t tx_capacity, size_t *tx_len)
+size_t qs_sitl_advance(QsSitl *sitl, double until_s, const QsSitlRx *rx, uint8_t *tx, size_t tx_capacity,
+                       size_t *tx_len)
 {
     size_t ran = 0, used = 0;
     while (sitl->t_s <= until_s + 5e-7 && tx_capacity - used >= QZ_NODE_TX_MIN_CAPACITY) {
         size_t wrote = 0;
-        tick(sitl, ran == 0 ? rx : NULL, ran == 0 ? rx_len : 0, tx + used, tx_capacity - used, &wrote);
+        tick(sitl, ran == 0 ? rx : NULL, tx + used, tx_capacity - used, &wrote);
         used += wrote;
         ran++;
     }

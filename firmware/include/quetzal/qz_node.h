@@ -50,14 +50,30 @@ typedef struct {
     float acc_ref[3], acc_sum[3], acc_sq[3];    /* specific force, m/s^2 */
 } QzGyroCalibration;
 
+/* One datagram as received (UDP): every frame in it is whole, none continues in the next. */
+typedef struct {
+    const uint8_t *data;
+    size_t len;
+} QzDatagram;
+
+/*
+ * What came from the ground comes in one of two shapes, as the transport delivers it: the bytes
+ * of a byte stream (serial radio, TCP), whose frames may be cut anywhere between ticks, or whole
+ * datagrams (UDP), parsed one by one so that one sender's garbage cannot reach into another's
+ * frames. A port gives one of the two; with both, the stream's bytes are read first. Either way a
+ * frame that fails a check is skipped and the bytes after its start are scanned again
+ * (docs/link.md, "Framing").
+ */
 typedef struct {
     uint64_t time_us;             /* time of this IMU sample, strictly increasing */
     uint16_t gyro_counts[3];
     uint16_t acc_counts[3];
     float battery_v;              /* measured pack voltage, V; not finite or <= 0: unknown */
     float battery_a;              /* measured pack current, A; not finite: unknown */
-    const uint8_t *rx;            /* bytes received from the ground since the last tick (may be NULL) */
+    const uint8_t *rx;            /* stream bytes received from the ground since the last tick (may be NULL) */
     size_t rx_len;
+    const QzDatagram *rx_datagrams; /* datagrams received since the last tick, in order (may be NULL) */
+    size_t rx_datagram_count;
     uint8_t *tx;                  /* where the node writes the bytes to send this tick */
     size_t tx_capacity;           /* >= QZ_NODE_TX_MIN_CAPACITY */
 } QzNodeInputs;

@@ -59,7 +59,9 @@ class Engine:
             lib.qz_node_set_signing_key(ffi.addressof(self.sitl.node), self._key, _signing_epoch_10us())
         self._tx = ffi.new("uint8_t[]", TX_CAPACITY)
         self._tx_len = ffi.new("size_t *")
-        self._pending = b""  # rx bytes not yet consumed (no tick was due)
+        # What the ground sent that no tick has taken yet (none was due): stream bytes, datagrams.
+        self._pending_stream = b""
+        self._pending_datagrams: list[bytes] = []
 
     def _load(self, _ctx, values, n):
         return self.params.load_into(values, n)
@@ -75,19 +77,47 @@ class Engine:
     def dt_s(self) -> float:
         return float(self.sitl.dt_s)
 
-    def advance(self, until_s: float, rx: bytes = b"") -> bytes:
-        """Runs every tick due by until_s; rx goes to the first one. Returns the bytes sent."""
-        data = self._pending + rx
+    def advance(self, until_s: float, rx: bytes | list[bytes] = b"") -> bytes:
+        """Runs every tick due by until_s; rx goes to the first one. Returns the bytes sent.
+
+        rx is what the transport delivered: ``bytes`` from a byte stream (a serial line), or a
+        list of datagrams (UDP), which the firmware parses one by one, so a frame never spans two
+        and one sender's garbage cannot swallow another's frames (docs/link.md, "Framing").
+        """
+        if isinstance(rx, (bytes, bytearray)):
+            self._pending_stream += rx
+        else:
+            self._pending_datagrams.extend(bytes(d) for d in rx if d)
         out = []
         while True:
-            ran = lib.qs_sitl_advance(self.sitl, until_s, data, len(data), self._tx, TX_CAPACITY, self._tx_len)
+            c_rx, keep = self._c_rx()
+            ran = lib.qs_sitl_advance(self.sitl, until_s, c_rx, self._tx, TX_CAPACITY, self._tx_len)
+            del keep
             out.append(bytes(ffi.buffer(self._tx, self._tx_len[0])))
             if ran > 0:
-                data = b""
+                self._pending_stream = b""
+                self._pending_datagrams = []
             if ran == 0 or self.sitl.t_s > until_s + 5e-7:
                 break
-        self._pending = data
         return b"".join(out)
+
+    def _c_rx(self):
+        """The pending bytes as a QsSitlRx, with the buffers it points at (alive while used)."""
+        c_rx = ffi.new("QsSitlRx *")
+        keep = [c_rx]
+        if self._pending_stream:
+            stream = ffi.from_buffer(self._pending_stream)
+            keep.append(stream)
+            c_rx.stream, c_rx.stream_len = stream, len(self._pending_stream)
+        if self._pending_datagrams:
+            dgrams = ffi.new("QzDatagram[]", len(self._pending_datagrams))
+            keep.append(dgrams)
+            for i, d in enumerate(self._pending_datagrams):
+                buf = ffi.from_buffer(d)
+                keep.append(buf)
+                dgrams[i].data, dgrams[i].len = buf, len(d)
+            c_rx.datagrams, c_rx.n_datagrams = dgrams, len(self._pending_datagrams)
+        return c_rx, keep
 
     def state(self) -> dict:
         """The vehicle as it stands (for the console and the tests: the truth, not telemetry)."""

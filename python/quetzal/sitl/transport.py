@@ -56,7 +56,9 @@ class UdpTransport:
     def fileno(self) -> int:
         return self.sock.fileno()
 
-    def receive(self) -> bytes:
+    def receive(self) -> list[bytes]:
+        """The datagrams waiting, each whole: the firmware parses them one by one (a frame never
+        spans two), so garbage from one sender cannot swallow another's frames."""
         data = []
         while True:
             try:
@@ -67,7 +69,7 @@ class UdpTransport:
                 continue
             self.peers[addr] = time.monotonic()
             data.append(chunk)
-        return b"".join(data)
+        return data
 
     def send(self, data: bytes) -> None:
         if not data:

@@ -42,12 +42,22 @@ typedef struct {
 int qs_sitl_init(QsSitl *sitl, const QsScenario *scenario, const QzParamStore *store,
                  uint8_t system_id, char *err, size_t err_len);
 
+/* What the ground sent since the last call, as the transport delivered it (qz_node.h): the
+ * bytes of a stream (a serial line) and/or whole datagrams (UDP). */
+typedef struct {
+    const uint8_t *stream;
+    size_t stream_len;
+    const QzDatagram *datagrams;
+    size_t n_datagrams;
+} QsSitlRx;
+
 /*
  * Runs firmware ticks (and the plant between them) while the next tick is due at or before
- * until_s and tx has room for a tick's bytes (QZ_NODE_TX_MIN_CAPACITY). The rx bytes go to the
- * first tick. Returns the number of ticks run; *tx_len is the number of bytes written to tx.
+ * until_s and tx has room for a tick's bytes (QZ_NODE_TX_MIN_CAPACITY). What rx holds (may be
+ * NULL) goes to the first tick. Returns the number of ticks run; *tx_len is the number of bytes
+ * written to tx.
  */
-size_t qs_sitl_advance(QsSitl *sitl, double until_s, const uint8_t *rx, size_t rx_len, uint8_t *tx,
-                       size_t tx_capacity, size_t *tx_len);
+size_t qs_sitl_advance(QsSitl *sitl, double until_s, const QsSitlRx *rx, uint8_t *tx, size_t tx_capacity,
+                       size_t *tx_len);
 
 #endif
