@@ -1,4 +1,10 @@
-"""A parameter file to upload: a flat ``{"NAME": value}`` map, or a ``quetzal params`` document.
+"""A parameter file to upload: a flat ``{"NAME": value}`` map, the SITL's parameter file
+(``{"params": {"NAME": value}}``, kind 'quetzal_sitl_params'), or a ``quetzal params`` document.
+
+Every value must be a JSON number, finite and within float range: a boolean is not one (``"ARM_CHECKS":
+false`` is not 0), and a name given twice is refused rather than the last one winning. Ranges and
+whole numbers are the vehicle's to check (it may run another firmware version than this core); its
+refusal comes back as a :class:`ParamError` from the upload.
 
 A ``quetzal params`` document (kind 'firmware_params') holds settings by their path, e.g.
 ``firmware.gyro.cal_matrix[0][1]``; the firmware's parameter table (qz_params.c, read from the
@@ -47,8 +53,53 @@ def firmware_table() -> list[TableEntry]:
     return entries
 
 
+SITL_KIND = "quetzal_sitl_params"
+MAX_BYTES = 4 * 1024 * 1024  # a parameter file is kilobytes; anything this big is something else
+_FLT_MAX = 3.4028234663852886e38
+
+
 def _number(value) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return False
+    # An int compares exactly (math.isfinite would overflow on 400 digits); the wire carries float32.
+    return abs(value) <= _FLT_MAX if isinstance(value, int) else math.isfinite(value)
+
+
+def _show(value) -> str:
+    """The value as the file spells it, short and on one line."""
+    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 64:
+        return f"a {len(str(abs(value)))}-digit integer"
+    try:
+        text = json.dumps(value)
+    except (TypeError, ValueError, RecursionError):
+        text = type(value).__name__
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def _show_name(name: str) -> str:
+    """A name from the file, as it is when printable, else JSON-escaped (one line whatever it holds)."""
+    return name if name.isascii() and name.isprintable() and len(name) <= 40 else _show(name)
+
+
+def _why(value) -> str:
+    if isinstance(value, bool):
+        return "is a boolean, not a number"
+    if isinstance(value, int):
+        return "is out of float range"
+    return "is not a finite number"
+
+
+class _Duplicate(ValueError):
+    pass
+
+
+def _no_duplicates(pairs):
+    out = {}
+    for key, value in pairs:
+        if key in out:
+            raise _Duplicate(key)
+        out[key] = value
+    return out
 
 
 def document_paths(firmware: dict) -> dict[str, float]:
@@ -65,7 +116,7 @@ def document_paths(firmware: dict) -> dict[str, float]:
         elif _number(value):
             out[prefix] = float(value)
         else:
-            raise ParamError(f"{prefix}: {value!r:.40} is not a finite number")
+            raise ParamError(f"{prefix} = {_show(value)} {_why(value)}")
 
     walk("", firmware)
     return out
@@ -87,23 +138,51 @@ def values_from_document(doc, what: str = "params", table: list[TableEntry] | No
             raise ParamError(f"{what}: {unknown[0]} has no firmware parameter"
                              + (f" (and {len(unknown) - 1} more)" if len(unknown) > 1 else ""))
         return {by_path[p]: v for p, v in paths.items()}
+    if isinstance(doc, dict) and (doc.get("kind") == SITL_KIND or set(doc) == {"params"}):
+        doc = _sitl_params(doc, what)
     if not isinstance(doc, dict) or not doc:
-        raise ParamError(f"{what}: expected a {{\"NAME\": value}} map or a quetzal params document")
+        raise ParamError(f"{what}: expected a {{\"NAME\": value}} map, a SITL parameter file or a quetzal params document")
     for name, value in doc.items():
-        if not 1 <= len(name) <= 16 or not name.isascii():
-            raise ParamError(f"{what}: {name!r} is not a parameter name (1-16 ASCII characters)")
+        if not 1 <= len(name) <= 16 or not name.isascii() or not name.isprintable():
+            raise ParamError(f"{what}: {_show(name)} is not a parameter name (1-16 ASCII characters)")
         if not _number(value):
-            raise ParamError(f"{what}: {name} = {value!r:.40} is not a finite number")
+            raise ParamError(f"{what}: {name} = {_show(value)} {_why(value)}")
     return {name: float(value) for name, value in doc.items()}
 
 
+def _sitl_params(doc: dict, what: str):
+    """The {NAME: value} of the SITL's own file (sitl/params_file.py writes it)."""
+    version = doc.get("format_version", 1)
+    if type(version) is not int or version != 1:
+        raise ParamError(f"{what}: format_version {_show(version)} of a SITL parameter file is not 1")
+    extra = sorted(set(doc) - {"params", "kind", "format_version"})
+    if extra:
+        raise ParamError(f"{what}: unexpected key {_show(extra[0])} beside \"params\"")
+    params = doc.get("params")
+    if not isinstance(params, dict):
+        raise ParamError(f"{what}: \"params\" must be an object of NAME: value")
+    return params
+
+
 def read_param_file(path: str | Path, table: list[TableEntry] | None = None) -> dict[str, float]:
+    """The {NAME: value} to upload from a file; :class:`ParamError` (one line) for anything wrong."""
     try:
-        doc = json.loads(Path(path).read_text(encoding="utf-8"))
+        with open(path, "rb") as f:
+            raw = f.read(MAX_BYTES + 1)
     except OSError as exc:
         raise ParamError(f"cannot read {str(path)!r}: {exc.strerror or exc}") from None
+    if len(raw) > MAX_BYTES:
+        raise ParamError(f"{path}: larger than {MAX_BYTES // (1024 * 1024)} MiB, not a parameter file")
+    try:
+        doc = json.loads(raw.decode("utf-8"), object_pairs_hook=_no_duplicates)
     except UnicodeDecodeError:
         raise ParamError(f"{path}: not a text file") from None
+    except _Duplicate as exc:
+        raise ParamError(f"{path}: {_show_name(exc.args[0])} appears twice") from None
     except json.JSONDecodeError as exc:
         raise ParamError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno})") from None
+    except RecursionError:
+        raise ParamError(f"{path}: not a parameter file (JSON nested too deeply)") from None
+    except ValueError:  # Python's limit on integer literals (4300 digits)
+        raise ParamError(f"{path}: not a parameter file (a number with thousands of digits)") from None
     return values_from_document(doc, str(path), table)
