@@ -14,7 +14,7 @@
  *   - a datagram (UDP) is one segment: a frame never spans datagrams, so whatever is incomplete at
  *     its end is garbage, and one sender's garbage cannot reach into the next datagram;
  *   - a byte stream (serial, TCP) keeps an incomplete candidate between ticks, in a carry buffer
- *     as long as the longest frame; after QZ_FRAME_IDLE_US with no byte, the candidate is treated
+ *     as long as the longest frame; after QZ_LINK_FRAME_IDLE_US with no byte, the candidate is treated
  *     as garbage (a line that has gone quiet is not in the middle of a frame), so a frame start
  *     claiming 255 bytes before a KILL delays the KILL by at most that long (or until the claimed
  *     bytes have arrived and failed their CRC, whichever comes first).
@@ -176,11 +176,13 @@ bool qz_frame_stream(QzFramer *f, const uint8_t *rx, size_t n, size_t *pos, uint
         }
         size_t k = sizeof f->carry - f->carry_len;
         k = k < n - *pos ? k : n - *pos;
-        memcpy(f->carry + f->carry_len, rx + *pos, k);
-        f->carry_len = (uint16_t)(f->carry_len + k);
-        *pos += k;
+        if (k > 0u) { /* rx may be NULL on a tick without bytes */
+            memcpy(f->carry + f->carry_len, rx + *pos, k);
+            f->carry_len = (uint16_t)(f->carry_len + k);
+            *pos += k;
+        }
         /* Quiet for long enough with nothing new: what is held cannot be the start of a frame. */
-        bool final = *pos == n && n == 0u && time_us - f->last_byte_us >= QZ_FRAME_IDLE_US;
+        bool final = *pos == n && n == 0u && time_us - f->last_byte_us >= QZ_LINK_FRAME_IDLE_US;
         size_t p = 0;
         Scan s = scan(f->carry, f->carry_len, &p, final, msg, crc_errors);
         if (s == SCAN_PARTIAL && p == 0u && *pos < n) {

@@ -64,11 +64,6 @@ typedef struct {
     uint64_t last_byte_us;
 } QzFramer;
 
-/* A stream's incomplete frame is dropped (and its bytes scanned again) after this long with no new
- * byte: far longer than the gaps inside one frame on a radio or a USB serial adapter (its latency
- * timer holds bytes back up to 16 ms), far shorter than the link-loss failsafe. */
-#define QZ_FRAME_IDLE_US 50000u
-
 /* The bytes of one tick's transmission. */
 typedef struct {
     uint8_t *buf;
@@ -141,7 +136,7 @@ bool qz_link_text(QzLinkState *l, uint8_t severity, const char *text);
  * fails a check is abandoned and the bytes after its start byte are scanned again.
  * qz_frame_datagram: d[0..n) is one datagram, in which every frame is whole.
  * qz_frame_stream: rx[0..n) continues a byte stream (n = 0: a tick with no byte, when an incomplete
- * frame held for QZ_FRAME_IDLE_US is given up). Bad checksums count in *crc_errors. */
+ * frame held for QZ_LINK_FRAME_IDLE_US is given up). Bad checksums count in *crc_errors. */
 void qz_frame_reset(QzFramer *f);
 bool qz_frame_datagram(const uint8_t *d, size_t n, size_t *pos, mavlink_message_t *msg, uint32_t *crc_errors);
 bool qz_frame_stream(QzFramer *f, const uint8_t *rx, size_t n, size_t *pos, uint64_t time_us,

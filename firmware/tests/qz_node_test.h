@@ -15,7 +15,7 @@
 #include "quetzal/qz_node.h"
 
 enum { GCS_SYSID = 255, GCS_COMPID = MAV_COMP_ID_MISSIONPLANNER, NODE_SYSID = 1, MAX_RX = 8192,
-       MAX_TX = 4096, MAX_FRAMES = 256 };
+       MAX_TX = 4096, MAX_FRAMES = 256, MAX_DATAGRAMS = 64 };
 
 typedef struct {
     QzNode node;
@@ -25,6 +25,9 @@ typedef struct {
     float battery_v, battery_a;
     uint8_t rx[MAX_RX];
     size_t rx_len;
+    bool datagrams;                /* each bench_send / bench_bytes is one datagram (UDP), not stream bytes */
+    size_t datagram_end[MAX_DATAGRAMS]; /* where each datagram of rx ends */
+    size_t n_datagrams;
     uint8_t tx[MAX_TX];
     size_t tx_capacity;
     QzNodeOutputs out;
@@ -104,23 +107,29 @@ static inline void bench_gcs_key(Bench *b, const uint8_t *key, uint64_t timestam
     b->gcs_tx.signing = b->gcs_signs ? &b->gcs_signing : NULL;
 }
 
+/* Appends bytes to the next tick's rx (one datagram of them when b->datagrams). */
+static inline void bench_bytes(Bench *b, const uint8_t *bytes, size_t n);
+
 /* Appends the frame just packed into *msg to the next tick's rx. */
 static inline void bench_send(Bench *b, const mavlink_message_t *msg)
 {
     uint8_t buf[MAVLINK_MAX_PACKET_LEN];
     uint16_t n = mavlink_msg_to_send_buffer(buf, msg);
-    QZ_CHECK(b->rx_len + n <= MAX_RX);
-    if (b->rx_len + n <= MAX_RX) {
-        memcpy(b->rx + b->rx_len, buf, n);
-        b->rx_len += n;
-    }
+    bench_bytes(b, buf, n);
 }
 
 static inline void bench_bytes(Bench *b, const uint8_t *bytes, size_t n)
 {
+    QZ_CHECK(b->rx_len + n <= MAX_RX);
     if (b->rx_len + n <= MAX_RX) {
         memcpy(b->rx + b->rx_len, bytes, n);
         b->rx_len += n;
+    }
+    if (b->datagrams) {
+        QZ_CHECK(b->n_datagrams < MAX_DATAGRAMS);
+        if (b->n_datagrams < MAX_DATAGRAMS) {
+            b->datagram_end[b->n_datagrams++] = b->rx_len;
+        }
     }
 }
 
@@ -174,13 +183,24 @@ static inline void bench_tick(Bench *b)
     memcpy(in.acc_counts, b->acc_counts, sizeof in.acc_counts);
     in.battery_v = b->battery_v;
     in.battery_a = b->battery_a;
-    in.rx = b->rx_len > 0 ? b->rx : NULL;
-    in.rx_len = b->rx_len;
+    QzDatagram dgrams[MAX_DATAGRAMS];
+    if (b->datagrams) {
+        for (size_t d = 0; d < b->n_datagrams; d++) {
+            size_t start = d == 0 ? 0u : b->datagram_end[d - 1];
+            dgrams[d] = (QzDatagram){b->rx + start, b->datagram_end[d] - start};
+        }
+        in.rx_datagrams = b->n_datagrams > 0 ? dgrams : NULL;
+        in.rx_datagram_count = b->n_datagrams;
+    } else {
+        in.rx = b->rx_len > 0 ? b->rx : NULL;
+        in.rx_len = b->rx_len;
+    }
     in.tx = b->tx;
     in.tx_capacity = b->tx_capacity;
     b->status = qz_node_step(&b->node, &in, &b->out);
     QZ_CHECK(b->out.tx_len <= b->tx_capacity);
     b->rx_len = 0;
+    b->n_datagrams = 0;
     b->t_us += b->dt_us;
     b->n_frames = 0;
     for (size_t i = 0; i < b->out.tx_len && i < MAX_TX; i++) {

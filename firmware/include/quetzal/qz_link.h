@@ -15,6 +15,12 @@
 #include <stdint.h>
 #include "qz_params.h"
 
+/* On a byte stream, a frame that has stopped halfway is given up (and its bytes after the start
+ * scanned again for frames) after this long with no new byte: far longer than the gaps inside one
+ * frame on a radio or a USB serial adapter (whose latency timer holds bytes up to 16 ms), far
+ * shorter than the link-loss failsafe. Datagrams need no such wait: a frame never spans two. */
+#define QZ_LINK_FRAME_IDLE_US 50000u
+
 /* 8-byte words of private link state (src/qz_link_priv.h asserts that it fits). */
 #define QZ_LINK_STORAGE_WORDS 320
 
