@@ -141,7 +141,8 @@ def values_from_document(doc, what: str = "params", table: list[TableEntry] | No
     if isinstance(doc, dict) and (doc.get("kind") == SITL_KIND or set(doc) == {"params"}):
         doc = _sitl_params(doc, what)
     if not isinstance(doc, dict) or not doc:
-        raise ParamError(f"{what}: expected a {{\"NAME\": value}} map, a SITL parameter file or a quetzal params document")
+        raise ParamError(f"{what}: expected a {{\"NAME\": value}} map, a SITL parameter file "
+                         "or a quetzal params document")
     for name, value in doc.items():
         if not 1 <= len(name) <= 16 or not name.isascii() or not name.isprintable():
             raise ParamError(f"{what}: {_show(name)} is not a parameter name (1-16 ASCII characters)")

@@ -126,8 +126,8 @@ class ParamFile:
             doc = {"format_version": FORMAT_VERSION, "kind": KIND,
                    "params": {e.name: _plain(values[e.index], e.is_int) for e in self.table[:n]}}
             text = json.dumps(doc, indent=1, sort_keys=True, allow_nan=False) + "\n"
-        except (ValueError, OverflowError, TypeError) as e:
-            self.save_error = f"a value cannot be written ({e})"
+        except Exception as e:  # noqa: BLE001 - a NaN the firmware should never hold, or worse: still no traceback
+            self.save_error = f"a value cannot be written ({e.__class__.__name__}: {str(e)[:80]})"
             return -1
         try:
             self._write(text.encode("utf-8"))
