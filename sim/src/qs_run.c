@@ -19,6 +19,14 @@ static size_t log_every(const QsScenario *sc)
     return every < 1.0 ? 1u : (size_t)every;
 }
 
+size_t qs_run_ticks(const QsScenario *sc)
+{
+    if (!(sc->firmware_rate_hz > 0.0) || !(sc->duration_s > 0.0)) {
+        return 0;
+    }
+    return ticks_in(sc) + 1u;
+}
+
 size_t qs_log_rows(const QsScenario *sc)
 {
     if (!(sc->firmware_rate_hz > 0.0) || !(sc->log_rate_hz > 0.0) || !(sc->duration_s > 0.0)) {
@@ -49,13 +57,7 @@ static int check(const QsScenario *sc, const QsLog *log, char *err, size_t err_l
     return 0;
 }
 
-/* The supervisor's and the vehicle's events since the previous log row. */
-typedef struct {
-    uint32_t flags, events;
-    int8_t failsafe, refused_check;
-} Events;
-
-static void collect(Events *e, const QzVehicleOutputs *fw)
+static void collect(QsRunEvents *e, const QzVehicleOutputs *fw)
 {
     e->flags |= fw->flags;
     e->events |= fw->supervisor.events;
@@ -63,10 +65,10 @@ static void collect(Events *e, const QzVehicleOutputs *fw)
     e->refused_check = fw->supervisor.refused_check >= 0 ? fw->supervisor.refused_check : e->refused_check;
 }
 
-static const Events kNoEvents = {0u, 0u, -1, -1};
+static const QsRunEvents kNoEvents = {0u, 0u, -1, -1};
 
 static void record(QsLog *log, size_t row, double t, const QsPlant *p, const QsImuSample *imu,
-                   const QzVehicleOutputs *fw, const Events *ev)
+                   const QzVehicleOutputs *fw, const QsRunEvents *ev)
 {
     const QsPlantState *s = &p->s;
     if (log->t) log->t[row] = t;
@@ -107,71 +109,99 @@ static void record(QsLog *log, size_t row, double t, const QsPlant *p, const QsI
     if (log->flight_mode) log->flight_mode[row] = fw->mode;
 }
 
-int qs_run(QsScenario *sc, QsLog *log, char *err, size_t err_len)
+int qs_run_start(QsRun *run, QsScenario *sc, QsLog *log, char *err, size_t err_len)
 {
     if (check(sc, log, err, err_len) != 0) {
         return -1;
     }
-    QzVehicle fw;
+    memset(run, 0, sizeof *run);
     QzVehicleSettings fw_settings = sc->firmware;
     fw_settings.imu_rate_hz = (float)sc->firmware_rate_hz; /* one IMU sample per tick */
-    if (qz_vehicle_init(&fw, &fw_settings) != QZ_OK) {
+    if (qz_vehicle_init(&run->fw, &fw_settings) != QZ_OK) {
         return qs_fail(err, err_len, "the firmware refused its settings (qz_vehicle_init)");
     }
     QsImuParams imu_params = sc->imu;
     imu_params.sample_rate_hz = sc->firmware_rate_hz; /* one IMU sample per tick */
-    QsImu imu;
-    if (qs_imu_init(&imu, &imu_params, sc->seed, err, err_len) != 0) {
+    if (qs_imu_init(&run->imu, &imu_params, sc->seed, err, err_len) != 0) {
         return -1;
     }
+    run->scenario = sc;
+    run->log = log;
+    run->dt_s = 1.0 / sc->firmware_rate_hz;
+    run->ticks = ticks_in(sc) + 1u;
+    run->every = log_every(sc);
+    run->next = 0;
+    run->until_log = 0;
+    run->pending = kNoEvents;
+    run->t0_s = sc->plant.s.time_s;
+    qs_script_start(&run->script);
+    log->count = 0;
+    return 0;
+}
 
-    const double dt = 1.0 / sc->firmware_rate_hz;
-    const size_t ticks = ticks_in(sc), every = log_every(sc);
-    QsScript st;
-    qs_script_start(&st);
-    size_t row = 0, until_log = 0;
-    Events ev = kNoEvents;
-    const double t0 = sc->plant.s.time_s;
-    for (size_t k = 0; k <= ticks; k++) {
-        double t = (double)k * dt; /* from the tick count: no drift from summing dt */
-        qs_script_play(&st, sc->commands, sc->n_commands, t, &sc->plant, &imu);
+/* Firmware tick k of the run, its log row when one is due, and the plant's step to tick k + 1.
+ * Everything a tick reads or writes lives in run (or the scenario's plant and the log), so the
+ * ticks of one call and of several give the same run. */
+static void tick(QsRun *run, size_t k)
+{
+    QsScenario *sc = run->scenario;
+    const double dt = run->dt_s;
+    double t = (double)k * dt; /* from the tick count: no drift from summing dt */
+    qs_script_play(&run->script, sc->commands, sc->n_commands, t, &sc->plant, &run->imu);
 
-        double sf[3];
-        qs_plant_specific_force(&sc->plant, imu.params.imu_pos_body_m, sf);
-        QsImuSample sample;
-        qs_imu_sample(&imu, sc->plant.s.omega_body_rad_s, sf, k == 0 ? 0.0 : dt, &sample);
+    double sf[3];
+    qs_plant_specific_force(&sc->plant, run->imu.params.imu_pos_body_m, sf);
+    QsImuSample sample;
+    qs_imu_sample(&run->imu, sc->plant.s.omega_body_rad_s, sf, k == 0 ? 0.0 : dt, &sample);
 
-        QzVehicleInputs in;
-        memset(&in, 0, sizeof in);
-        in.time_us = qs_round_us(t); /* t <= 1e6 s: well inside its range */
-        memcpy(in.gyro_counts, sample.gyro_counts, sizeof in.gyro_counts);
-        memcpy(in.acc_counts, sample.acc_counts, sizeof in.acc_counts);
-        in.arm = st.arm;
-        in.throttle = (float)st.throttle;
-        in.mode = st.mode;
-        in.link_ok = true; /* the script is the ground station, and it is always there */
-        in.battery_v = (float)sc->plant.s.vbat_v;
-        for (int i = 0; i < 3; i++) {
-            in.stick[i] = (float)st.stick[i];
-        }
-        QzVehicleOutputs out;
-        qz_step(&fw, &in, &out);
-
-        double duty[QS_MOTORS];
-        qs_esc_pulse_duty(&fw.settings.esc, &out.esc, duty);
-        qs_plant_set_duty(&sc->plant, duty);
-
-        collect(&ev, &out);
-        if (until_log == 0) { /* k % every == 0, without a division per tick */
-            record(log, row++, t0 + t, &sc->plant, &sample, &out, &ev);
-            ev = kNoEvents;
-            until_log = every;
-        }
-        until_log--;
-        if (k < ticks) {
-            qs_plant_step(&sc->plant, dt);
-        }
+    QzVehicleInputs in;
+    memset(&in, 0, sizeof in);
+    in.time_us = qs_round_us(t); /* t <= 1e6 s: well inside its range */
+    memcpy(in.gyro_counts, sample.gyro_counts, sizeof in.gyro_counts);
+    memcpy(in.acc_counts, sample.acc_counts, sizeof in.acc_counts);
+    in.arm = run->script.arm;
+    in.throttle = (float)run->script.throttle;
+    in.mode = run->script.mode;
+    in.link_ok = true; /* the script is the ground station, and it is always there */
+    in.battery_v = (float)sc->plant.s.vbat_v;
+    for (int i = 0; i < 3; i++) {
+        in.stick[i] = (float)run->script.stick[i];
     }
-    log->count = row;
+    QzVehicleOutputs out;
+    qz_step(&run->fw, &in, &out);
+
+    double duty[QS_MOTORS];
+    qs_esc_pulse_duty(&run->fw.settings.esc, &out.esc, duty);
+    qs_plant_set_duty(&sc->plant, duty);
+
+    collect(&run->pending, &out);
+    if (run->until_log == 0) { /* k % every == 0, without a division per tick */
+        record(run->log, run->log->count++, run->t0_s + t, &sc->plant, &sample, &out, &run->pending);
+        run->pending = kNoEvents;
+        run->until_log = run->every;
+    }
+    run->until_log--;
+    if (k + 1u < run->ticks) {
+        qs_plant_step(&sc->plant, dt);
+    }
+}
+
+size_t qs_run_advance(QsRun *run, size_t max_ticks)
+{
+    size_t left = run->ticks - run->next;
+    size_t n = max_ticks < left ? max_ticks : left;
+    for (size_t i = 0; i < n; i++) {
+        tick(run, run->next++);
+    }
+    return run->ticks - run->next;
+}
+
+int qs_run(QsScenario *sc, QsLog *log, char *err, size_t err_len)
+{
+    QsRun run;
+    if (qs_run_start(&run, sc, log, err, err_len) != 0) {
+        return -1;
+    }
+    (void)qs_run_advance(&run, run.ticks);
     return 0;
 }

@@ -1,8 +1,10 @@
 /*
  * Firmware in the loop, lockstep: the real core tick (qz_step) runs against the
  * plant at its own rate, the plant is stepped between ticks, and a timed script of
- * commands and disturbances plays out. A whole run is one C call; the same seed
- * gives the same run, bit for bit.
+ * commands and disturbances plays out. A whole run is one C call (qs_run), or the
+ * same run in pieces (qs_run_start, then qs_run_advance until no tick is left), so
+ * that a caller can stop a long run between pieces. The same seed gives the same
+ * run, bit for bit, however it is cut.
  *
  * Each firmware tick at t_k: the IMU is sampled from the plant's state at t_k,
  * the ground station's latest command (arm, throttle) goes in with the counts,
@@ -98,10 +100,54 @@ typedef struct {
 /* Rows a log needs for a scenario. */
 size_t qs_log_rows(const QsScenario *scenario);
 
+/* Firmware ticks a run takes: k = 0 .. floor(duration * rate), so this is that plus one (0 for a
+ * scenario whose rate or duration is not positive). */
+size_t qs_run_ticks(const QsScenario *scenario);
+
+/* The supervisor's and the vehicle's events since the previous log row (carried across pieces). */
+typedef struct {
+    uint32_t flags;               /* QzVehicleFlags, OR-ed */
+    uint32_t events;              /* QzSupervisorEvent bits, OR-ed */
+    int8_t failsafe;              /* the last QzFailsafe that acted, -1: none */
+    int8_t refused_check;         /* the last QzArmCheck that refused an arm, -1: none */
+} QsRunEvents;
+
+/* A run in progress, owned by the caller: what qs_run_advance needs to go on where it stopped.
+ * qs_run_start fills it; the scenario and the log it points at must outlive it, and the
+ * scenario's plant is stepped in place. */
+typedef struct {
+    QsScenario *scenario;
+    QsLog *log;
+    QzVehicle fw;
+    QsImu imu;
+    QsScript script;
+    QsRunEvents pending;          /* events not yet in a log row */
+    double dt_s;                  /* tick period, s */
+    double t0_s;                  /* the plant's clock at the start, s */
+    size_t ticks;                 /* ticks in the run (qs_run_ticks) */
+    size_t next;                  /* the next tick to run, 0 .. ticks */
+    size_t every;                 /* one log row every `every` ticks */
+    size_t until_log;             /* ticks until the next row */
+} QsRun;
+
 /*
- * Runs the scenario to the end. Returns 0, or -1 with a one-line reason in err
- * (bad rates, firmware settings the core refuses, a log too small, unsorted
- * commands); nothing is run then.
+ * Checks the scenario and sets up the run (firmware, IMU, script) without ticking. Returns 0, or
+ * -1 with a one-line reason in err (bad rates, firmware settings the core refuses, a log too
+ * small, unsorted commands); nothing is run then.
+ */
+int qs_run_start(QsRun *run, QsScenario *scenario, QsLog *log, char *err, size_t err_len);
+
+/*
+ * Runs at most max_ticks more firmware ticks (each with its IMU sample, log row when due and
+ * the plant's step to the next tick) and sets log->count. Returns the ticks still to run: 0 when
+ * the run is complete. Cutting a run into pieces changes nothing in it: any sequence of calls
+ * gives the log one qs_run call gives.
+ */
+size_t qs_run_advance(QsRun *run, size_t max_ticks);
+
+/*
+ * Runs the scenario to the end (qs_run_start, then qs_run_advance of every tick). Returns 0,
+ * or -1 with a one-line reason in err as qs_run_start.
  */
 int qs_run(QsScenario *scenario, QsLog *log, char *err, size_t err_len);
 
