@@ -50,26 +50,41 @@ void qz_link_init(QzLinkState *l, uint8_t system_id)
     l->param_list_next = -1;
 }
 
-void qz_link_set_key(QzLinkState *l, const uint8_t *key32, uint64_t timestamp_10us)
+bool qz_link_set_key(QzLinkState *l, const uint8_t *key32, uint64_t now_10us, uint64_t floor_10us)
 {
+    if (key32 != NULL) {
+        uint8_t differ = 0;
+        for (size_t i = 1; i < 32u; i++) {
+            differ |= (uint8_t)(key32[i] ^ key32[0]);
+        }
+        if (differ == 0u) {
+            return false;
+        }
+    }
     memset(&l->signing, 0, sizeof l->signing);
     memset(&l->streams, 0, sizeof l->streams);
     l->signing_on = key32 != NULL;
     l->sign_clock_set = false;
-    l->sign_base_10us = timestamp_10us;
+    /* Our own clock never starts behind what was already accepted: outgoing timestamps too must be
+     * newer than any the receivers have seen. */
+    l->sign_base_10us = now_10us > floor_10us ? now_10us : floor_10us;
+    l->stream_floor_10us = floor_10us;
+    l->newest_10us = floor_10us;
     if (key32 != NULL) {
         memcpy(l->signing.secret_key, key32, sizeof l->signing.secret_key);
         l->signing.flags = MAVLINK_SIGNING_FLAG_SIGN_OUTGOING;
         l->signing.link_id = 0;
-        l->signing.timestamp = timestamp_10us;
+        l->signing.timestamp = l->sign_base_10us;
     }
     l->tx_status.signing = l->signing_on ? &l->signing : NULL;
+    return true;
 }
 
 void qz_link_begin_tick(QzLinkState *l, uint64_t time_us)
 {
     l->tx_status.signing = l->signing_on ? &l->signing : NULL;
     l->tx_status.signing_streams = NULL;
+    l->tick_us = time_us;
     if (!l->signing_on) {
         return;
     }

@@ -81,6 +81,18 @@ typedef struct {
     mavlink_signing_t signing;
     mavlink_signing_streams_t streams;
     bool signing_on;
+    /* Replays across restarts and evictions (qz_link_rx.c): a stream not in the table must be newer
+     * than stream_floor_10us, which starts at the stored newest timestamp and rises by each evicted
+     * stream's last one. */
+    uint64_t stream_floor_10us;
+    uint64_t stream_seen_us[MAVLINK_MAX_SIGNING_STREAMS]; /* tick time each stream last verified */
+    uint64_t newest_10us;         /* the newest timestamp accepted */
+    uint64_t tick_us;             /* this tick's time */
+    uint64_t saved_10us;          /* newest_10us as the store last took it */
+    uint64_t sign_saved_us;       /* tick time of that save */
+    bool sign_saved_once;
+    bool sign_save_failed;
+    bool sign_save_soon;          /* a signed command or parameter set was accepted since */
     bool sign_clock_set;
     uint64_t sign_base_10us;      /* signing time at the tick time sign_base_us */
     uint64_t sign_base_us;
@@ -119,7 +131,10 @@ static inline const QzLinkState *qz_link_cstate(const QzLink *link)
 
 /* qz_link.c */
 void qz_link_init(QzLinkState *l, uint8_t system_id);
-void qz_link_set_key(QzLinkState *l, const uint8_t *key32, uint64_t timestamp_10us);
+/* A key whose 32 bytes are all the same (all zero among them) is a placeholder, not a secret: false,
+ * signing unchanged. Else signing on (key32 NULL: off), with our clock at max(now, floor) and
+ * nothing at or before floor_10us (the stored newest timestamp, 0: none) accepted. */
+bool qz_link_set_key(QzLinkState *l, const uint8_t *key32, uint64_t now_10us, uint64_t floor_10us);
 /* Start of a tick: the signing clock follows the tick time; pointers into the state are renewed
  * (the port may have moved the node between ticks). */
 void qz_link_begin_tick(QzLinkState *l, uint64_t time_us);

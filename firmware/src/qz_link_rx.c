@@ -35,18 +35,39 @@ static bool signature_ok(const QzLinkState *l, const mavlink_message_t *msg)
     return same_signature(expect, msg->signature + 7);
 }
 
-typedef enum { STAMP_OK, STAMP_OLD, STAMP_NO_ROOM } Stamp;
+typedef enum { STAMP_OK, STAMP_OLD, STAMP_BAD } Stamp;
+
+static uint64_t stamp48(const uint8_t *b)
+{
+    uint64_t t = 0;
+    for (int i = 5; i >= 0; i--) {
+        t = t << 8 | b[i];
+    }
+    return t;
+}
+
+/* The table's stalest stream: the longest since it last verified. */
+static unsigned stalest(const QzLinkState *l)
+{
+    unsigned oldest = 0;
+    for (unsigned i = 1; i < l->streams.num_signing_streams; i++) {
+        if (l->stream_seen_us[i] < l->stream_seen_us[oldest]) {
+            oldest = i;
+        }
+    }
+    return oldest;
+}
 
 /* The timestamp rules of the same spec, once the signature is right: a stream (system, component,
  * link id) is new only with a timestamp less than a minute older than ours, and each stream's
- * timestamps must rise; the newest seen becomes the floor of our own. */
+ * timestamps must rise; the newest seen becomes the floor of our own. Stricter than the spec in
+ * one way: a new stream must also be newer than the floor (what was accepted before a restart,
+ * and the last timestamp of every stream evicted), so a captured frame cannot be replayed as the
+ * first of a "new" stream, within the minute, after a restart or an eviction. */
 static Stamp timestamp_check(QzLinkState *l, const mavlink_message_t *msg)
 {
     const uint8_t *sig = msg->signature;
-    uint64_t t = 0;
-    for (int i = 5; i >= 0; i--) {
-        t = t << 8 | sig[1 + i];
-    }
+    uint64_t t = stamp48(sig + 1);
     mavlink_signing_streams_t *ss = &l->streams;
     unsigned i = 0;
     while (i < ss->num_signing_streams && !(ss->stream[i].sysid == msg->sysid &&
@@ -54,28 +75,34 @@ static Stamp timestamp_check(QzLinkState *l, const mavlink_message_t *msg)
         i++;
     }
     if (i == ss->num_signing_streams) {
-        if (i >= MAVLINK_MAX_SIGNING_STREAMS) {
-            return STAMP_NO_ROOM;
-        }
-        if (t + MAVLINK_SIGNING_TIMESTAMP_LIMIT * 100000ull < l->signing.timestamp) {
+        if (t + MAVLINK_SIGNING_TIMESTAMP_LIMIT * 100000ull < l->signing.timestamp || t <= l->stream_floor_10us) {
             return STAMP_OLD;
+        }
+        if (i >= MAVLINK_MAX_SIGNING_STREAMS) {
+            /* A full table makes room by evicting its stalest stream, whose last timestamp joins the
+             * floor so that none of its old frames can come back as a "new" stream. */
+            i = stalest(l);
+            uint64_t last = stamp48(ss->stream[i].timestamp_bytes);
+            if (t <= last) {
+                return STAMP_OLD;
+            }
+            l->stream_floor_10us = last > l->stream_floor_10us ? last : l->stream_floor_10us;
+        } else {
+            ss->num_signing_streams++;
         }
         ss->stream[i].sysid = msg->sysid;
         ss->stream[i].compid = msg->compid;
         ss->stream[i].link_id = sig[0];
-        ss->num_signing_streams++;
-    } else {
-        uint64_t last = 0;
-        for (int k = 5; k >= 0; k--) {
-            last = last << 8 | ss->stream[i].timestamp_bytes[k];
-        }
-        if (t <= last) {
-            return STAMP_OLD; /* a replay */
-        }
+    } else if (t <= stamp48(ss->stream[i].timestamp_bytes)) {
+        return STAMP_OLD; /* a replay */
     }
     memcpy(ss->stream[i].timestamp_bytes, sig + 1, 6);
+    l->stream_seen_us[i] = l->tick_us;
     if (t > l->signing.timestamp) {
         l->signing.timestamp = t;
+    }
+    if (t > l->newest_10us) {
+        l->newest_10us = t;
     }
     return STAMP_OK;
 }
@@ -83,14 +110,14 @@ static Stamp timestamp_check(QzLinkState *l, const mavlink_message_t *msg)
 /* A frame that carries a signature: verified, counted by failure kind. */
 static bool verify(QzLinkState *l, const mavlink_message_t *msg)
 {
-    Stamp stamp = signature_ok(l, msg) ? timestamp_check(l, msg) : STAMP_NO_ROOM;
+    Stamp stamp = signature_ok(l, msg) ? timestamp_check(l, msg) : STAMP_BAD;
     if (stamp == STAMP_OK) {
         return true;
     }
     if (stamp == STAMP_OLD) {
         l->stats.rx_replayed++;
     } else {
-        l->stats.rx_bad_signature++; /* a wrong signature, or no room for another signing stream */
+        l->stats.rx_bad_signature++;
     }
     return false;
 }

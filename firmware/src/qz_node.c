@@ -36,11 +36,49 @@ QzStatus qz_node_init(QzNode *node, const QzParamStore *store, uint8_t system_id
     return QZ_OK;
 }
 
-void qz_node_set_signing_key(QzNode *node, const uint8_t *key32, uint64_t timestamp_10us)
+QzStatus qz_node_set_signing_key(QzNode *node, const uint8_t *key32, uint64_t timestamp_10us)
 {
-    if (node != NULL) {
-        qz_link_set_key(qz_node_link(node), key32, timestamp_10us);
+    if (node == NULL) {
+        return QZ_ERR_ARG;
     }
+    QzLinkState *l = qz_node_link(node);
+    uint64_t floor = 0;
+    if (key32 != NULL && node->store.load_sign_time != NULL && node->store.load_sign_time(node->store.ctx, &floor) < 0) {
+        floor = 0;
+        qz_link_text(l, MAV_SEVERITY_WARNING, "Signing: no stored timestamp; replays possible");
+    }
+    if (!qz_link_set_key(l, key32, timestamp_10us, floor)) {
+        return QZ_ERR_ARG;
+    }
+    l->saved_10us = floor;
+    l->sign_saved_once = false;
+    l->sign_save_soon = false;
+    return QZ_OK;
+}
+
+/* The replay floor to the store: after the first frame accepted, then at most once a second when
+ * a signed command or parameter set came (the frames worth replaying), else every
+ * QZ_NODE_SIGN_SAVE_S; a flash page takes that for years. */
+static void save_sign_time(QzNode *n, uint64_t time_us)
+{
+    QzLinkState *l = qz_node_link(n);
+    if (!l->signing_on || n->store.save_sign_time == NULL || l->newest_10us <= l->saved_10us) {
+        return;
+    }
+    uint64_t wait_us = l->sign_save_soon ? 1000000u : (uint64_t)QZ_NODE_SIGN_SAVE_S * 1000000u;
+    if (l->sign_saved_once && time_us - l->sign_saved_us < wait_us) {
+        return;
+    }
+    if (n->store.save_sign_time(n->store.ctx, l->newest_10us) == 0) {
+        l->saved_10us = l->newest_10us;
+        l->sign_save_failed = false;
+    } else if (!l->sign_save_failed) { /* said once per run of failures */
+        l->sign_save_failed = true;
+        qz_link_text(l, MAV_SEVERITY_WARNING, "Signing: the store failed to save the timestamp");
+    }
+    l->sign_saved_us = time_us;
+    l->sign_saved_once = true;
+    l->sign_save_soon = false;
 }
 
 QzStatus qz_node_link_stats(const QzNode *node, QzLinkStats *stats)
@@ -122,6 +160,8 @@ QzStatus qz_node_step(QzNode *node, const QzNodeInputs *in, QzNodeOutputs *out)
             qz_node_handle(node, &l->rx_msg, authenticated, in->time_us);
         }
     }
+
+    save_sign_time(node, in->time_us);
 
     QzVehicleInputs vin;
     vin.time_us = in->time_us;

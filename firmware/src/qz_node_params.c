@@ -186,6 +186,7 @@ void qz_node_param_set(QzNode *n, const mavlink_message_t *msg, bool authenticat
     if (!authenticated) {
         qz_node_reject_unsigned(n, "PARAM_SET", time_us);
     } else {
+        qz_node_link(n)->sign_save_soon = true;
         QzText why;
         if (qz_node_param_change(n, (size_t)index, m.param_value, true, &why) != QZ_OK) {
             qz_link_text(qz_node_link(n), MAV_SEVERITY_WARNING, why.s);

@@ -96,6 +96,7 @@ static void command(QzNode *n, const mavlink_message_t *msg, bool auth, uint64_t
         qz_node_ack(n, c.command, MAV_RESULT_DENIED, 0u, c.source_system, c.source_component);
         return;
     }
+    qz_node_link(n)->sign_save_soon = true; /* a signed command is what a replay would be after */
     qz_node_command(n, &c, time_us);
 }
 

@@ -90,7 +90,7 @@ static inline int bench_paper_rate_load(void *ctx, float *values, size_t n)
 
 static inline void bench_init(Bench *b)
 {
-    const QzParamStore paper_rate = {NULL, bench_paper_rate_load, NULL};
+    const QzParamStore paper_rate = {NULL, bench_paper_rate_load, NULL, NULL, NULL};
     bench_init_store(b, &paper_rate);
 }
 

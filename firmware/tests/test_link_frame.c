@@ -205,5 +205,5 @@ int main(void)
     QZ_RUN(a_long_false_frame_on_a_busy_stream_fails_its_crc_and_frees_the_kill);
     QZ_RUN(every_frame_after_random_garbage_is_found);
     QZ_RUN(a_bad_crc_is_counted_and_the_next_frame_read);
-    return qz_test_failures > 255 ? 255 : qz_test_failures;
+    QZ_TEST_EXIT();
 }

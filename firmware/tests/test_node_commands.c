@@ -197,7 +197,7 @@ static void tilt_board(Bench *bb)
 
 static void level_calibration_stores_the_board_tilt(void)
 {
-    const QzParamStore store = {NULL, bench_paper_rate_load, keep_saved};
+    const QzParamStore store = {NULL, bench_paper_rate_load, keep_saved, NULL, NULL};
     bench_init_store(&b, &store);
     saves = 0;
     /* Exact gyro counts: the bench's dither of one count every other tick swings the estimate by

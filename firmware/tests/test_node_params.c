@@ -100,7 +100,7 @@ static void reads_by_name_and_by_index(void)
 static void an_accepted_set_is_live_echoed_and_saved(void)
 {
     Store store = {.load_result = 0};
-    QzParamStore ps = {&store, store_load, store_save};
+    QzParamStore ps = {&store, store_load, store_save, NULL, NULL};
     bench_init_store(&b, &ps);
     gcs_heartbeat(&b);
     gcs_param_set(&b, "ESC_MAX_DUTY1", 10.0f);
@@ -120,7 +120,7 @@ static void an_accepted_set_is_live_echoed_and_saved(void)
 static void a_rejected_set_echoes_the_old_value_and_says_why(void)
 {
     Store store = {.load_result = 0};
-    QzParamStore ps = {&store, store_load, store_save};
+    QzParamStore ps = {&store, store_load, store_save, NULL, NULL};
     bench_init_store(&b, &ps);
     const struct {
         const char *name;
@@ -171,7 +171,7 @@ static void stored_values_load_and_bad_ones_are_reported(void)
     store.stored[qz_params_find("ESC_MAX_DUTY3")] = 500.0f; /* out of range: ignored */
     store.stored[qz_params_find("FS_LINK_TIMEOUT")] = NAN;  /* ignored */
     store.load_result = (int)qz_params_count();
-    QzParamStore ps = {&store, store_load, store_save};
+    QzParamStore ps = {&store, store_load, store_save, NULL, NULL};
     bench_init_store(&b, &ps);
     QZ_CHECK_NEAR(b.node.params.value[qz_params_find("ESC_MIN_DUTY1")], 5.2, 1e-6);
     QZ_CHECK_NEAR(b.node.vehicle.settings.esc.min_duty_pct[0], 5.2, 1e-6);

@@ -263,7 +263,7 @@ static void a_node_saves_to_a_flash_page_and_a_fresh_node_loads_it(void)
 {
     FlashStore store;
     memset(&store, 0xFF, sizeof store); /* an erased page */
-    QzParamStore ps = {&store, flash_load, flash_save};
+    QzParamStore ps = {&store, flash_load, flash_save, NULL, NULL};
     QzParams d;
     qz_params_defaults(&d);
     bench_init_store(&b, &ps); /* nothing saved: the defaults */

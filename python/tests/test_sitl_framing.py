@@ -46,9 +46,9 @@ def test_two_bytes_before_a_kill_over_udp_do_not_cancel_it(tmp_path, signed, sen
     s = Sitl(tmp_path, key=key)
     attacker = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     try:
+        s.heartbeat()  # first: pymavlink's connection switches to MAVLink 2 on it, with fresh signing state
         if signed:
             s.conn.setup_signing(key, sign_outgoing=True)
-        s.heartbeat()
         s.settle()
         for trial in range(3):
             _arm(s.conn, s.recv)

@@ -138,10 +138,20 @@ QzStatus qz_node_step(QzNode *node, const QzNodeInputs *in, QzNodeOutputs *out);
 /* The link's counters (rejected unsigned / replayed messages among them). QZ_ERR_ARG for NULL. */
 QzStatus qz_node_link_stats(const QzNode *node, QzLinkStats *stats);
 
-/* Installs a 32-byte MAVLink 2 signing key (NULL: signing off); from then on state-changing
- * messages (commands, parameter sets, manual control) must be signed with it. */
-void qz_node_set_signing_key(QzNode *node, const uint8_t *key32, uint64_t timestamp_10us);
-/* timestamp_10us: MAVLink's signing time, 10 us units since 2015-01-01 00:00 UTC, now; the node
- * advances it with the tick time. Outgoing messages are signed from then on too. */
+/*
+ * Installs a 32-byte MAVLink 2 signing key (NULL: signing off); from then on state-changing
+ * messages (commands, parameter sets, manual control) must be signed with it, and outgoing ones
+ * are signed. timestamp_10us: MAVLink's signing time now, 10 us units since 2015-01-01 00:00 UTC
+ * (0 on a board without a clock); the node advances it with the tick time.
+ * The newest timestamp accepted survives restarts through the store (QzParamStore's
+ * load_sign_time / save_sign_time): nothing at or before it is accepted after boot, so a frame
+ * captured before a restart cannot be replayed after it. The node saves it after the first frame
+ * accepted, then at most once a second after a signed command or parameter set and every
+ * QZ_NODE_SIGN_SAVE_S while others arrive.
+ * QZ_ERR_ARG (signing unchanged) for a NULL node or a weak key: all 32 bytes the same, all zero
+ * among them.
+ */
+QzStatus qz_node_set_signing_key(QzNode *node, const uint8_t *key32, uint64_t timestamp_10us);
+#define QZ_NODE_SIGN_SAVE_S 10
 
 #endif

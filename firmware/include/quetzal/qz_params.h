@@ -89,6 +89,13 @@ typedef struct {
     void *ctx;
     int (*load)(void *ctx, float *values, size_t n);
     int (*save)(void *ctx, const float *values, size_t n);
+    /* MAVLink 2 signing's replay floor, kept across restarts as the signing specification expects:
+     * the newest timestamp the link accepted (10 us units since 2015-01-01). load_sign_time returns
+     * 0 and sets *timestamp_10us (0: none stored), or a negative value when the store failed;
+     * save_sign_time returns 0 on success. The node saves it at a bounded rate (docs/link.md).
+     * Either may be NULL: then a signed frame captured before a restart can be replayed after it. */
+    int (*load_sign_time)(void *ctx, uint64_t *timestamp_10us);
+    int (*save_sign_time)(void *ctx, uint64_t timestamp_10us);
 } QzParamStore;
 
 /*

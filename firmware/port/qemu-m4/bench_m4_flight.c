@@ -215,7 +215,7 @@ static bool node_at(float rate_hz, float divider, Ground *g)
             return false;
         }
     }
-    QzParamStore store = {&params, load_params, NULL};
+    QzParamStore store = {&params, load_params, NULL, NULL, NULL};
     qz_node_init(&node, &store, 1);
     tpm = (uint64_t)(rate_hz / 1000.0f + 0.5f);
     mavlink_status_t gcs = {0};

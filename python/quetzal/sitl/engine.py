@@ -17,6 +17,7 @@ from quetzal.sim import structs
 from quetzal.sim.scenario import Scenario, load_scenario
 from quetzal.sim.schema import ScenarioError
 from quetzal.sitl.params_file import ParamFile, ParamFileError
+from quetzal.sitl.sign_store import SignTimeFile, sign_time_path
 
 __all__ = ["Engine", "SitlError", "scenario_overlay"]
 
@@ -48,6 +49,11 @@ class Engine:
         self._store = ffi.new("QzParamStore *")
         self._store.load = self._load_cb
         self._store.save = self._save_cb
+        self.sign_times = SignTimeFile(sign_time_path(Path(params_path)) if params_path is not None else None)
+        self._load_sign_cb = ffi.callback("int(void *, uint64_t *)", self._load_sign, error=-1)
+        self._save_sign_cb = ffi.callback("int(void *, uint64_t)", self._save_sign, error=-1)
+        self._store.load_sign_time = self._load_sign_cb
+        self._store.save_sign_time = self._save_sign_cb
         self.sitl = ffi.new("QsSitl *")
         err = ffi.new("char[]", structs.ERR_LEN)
         if lib.qs_sitl_init(self.sitl, self._built.scenario, self._store, system_id, err, structs.ERR_LEN) != 0:
@@ -56,7 +62,8 @@ class Engine:
             if len(signing_key) != 32:
                 raise SitlError("the signing key must be 32 bytes")
             self._key = ffi.new("uint8_t[32]", signing_key)
-            lib.qz_node_set_signing_key(ffi.addressof(self.sitl.node), self._key, _signing_epoch_10us())
+            if lib.qz_node_set_signing_key(ffi.addressof(self.sitl.node), self._key, _signing_epoch_10us()) != lib.QZ_OK:
+                raise SitlError("the signing key is a placeholder (all 32 bytes the same), not a secret")
         self._tx = ffi.new("uint8_t[]", TX_CAPACITY)
         self._tx_len = ffi.new("size_t *")
         # What the ground sent that no tick has taken yet (none was due): stream bytes, datagrams.
@@ -68,6 +75,14 @@ class Engine:
 
     def _save(self, _ctx, values, n):
         return self.params.save_from(values, n)
+
+    def _load_sign(self, _ctx, out):
+        status, value = self.sign_times.load()
+        out[0] = value
+        return status
+
+    def _save_sign(self, _ctx, value):
+        return self.sign_times.save(int(value))
 
     @property
     def time_s(self) -> float:

@@ -93,12 +93,12 @@ QzParamStore flight_param_store(FlightParamFile *file, const char *path)
 {
     memset(file, 0, sizeof *file);
     if (path == NULL || path[0] == '\0' || strlen(path) >= sizeof file->path) {
-        return (QzParamStore){NULL, NULL, NULL};
+        return (QzParamStore){NULL, NULL, NULL, NULL, NULL};
     }
     strcpy(file->path, path);
     strcpy(file->tmp_path, path);
     strcat(file->tmp_path, ".tmp");
-    return (QzParamStore){file, load, save};
+    return (QzParamStore){file, load, save, NULL, NULL}; /* no signing key on this image: no replay floor to keep */
 }
 
 void flight_semihost_print(const char *text) { (void)semihost(QZ_SEMIHOST_WRITE0, text); }
