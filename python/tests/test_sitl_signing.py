@@ -42,8 +42,6 @@ def test_a_signed_arm_captured_before_a_restart_does_not_arm_after_it(tmp_path):
         assert s.command(MAV_CMD_COMPONENT_ARM_DISARM, 0).result == ACCEPTED
     finally:
         s.stop()
-    stored = json.loads((tmp_path / "params.signing.json").read_text())
-    assert stored["timestamp_10us"] > 0
 
     s = _signed(tmp_path)  # a fresh run, same key, same store, seconds later
     try:
@@ -54,6 +52,8 @@ def test_a_signed_arm_captured_before_a_restart_does_not_arm_after_it(tmp_path):
         assert s.command(MAV_CMD_COMPONENT_ARM_DISARM, 1).result == ACCEPTED
     finally:
         s.stop()
+    stored = json.loads((tmp_path / "params.signing.json").read_text())
+    assert stored["timestamp_10us"] > 0
 
 
 @pytest.mark.parametrize("key_hex", ["00" * 32, "ab" * 32])
