@@ -125,19 +125,48 @@ bool qz_link_reply(QzLinkState *l, const QzReply *reply)
     return true;
 }
 
-bool qz_link_text(QzLinkState *l, uint8_t severity, const char *text)
+static bool push(QzTextQueue *q, size_t cap, uint8_t severity, const char *text)
 {
-    if (l->text_count >= QZ_TEXT_QUEUE) {
-        l->stats.tx_replies_dropped++;
+    if (q->count >= cap) {
         return false;
     }
-    QzTextReply *t = &l->text[(l->text_head + l->text_count) % QZ_TEXT_QUEUE];
+    QzTextReply *t = &q->item[(q->head + q->count) % QZ_TEXT_QUEUE];
     t->severity = severity;
     memset(t->text, 0, sizeof t->text);
     for (size_t i = 0; i < sizeof t->text && text[i] != '\0'; i++) {
         t->text[i] = text[i];
     }
-    l->text_count++;
+    q->count++;
+    return true;
+}
+
+bool qz_link_text(QzLinkState *l, uint8_t severity, const char *text)
+{
+    if (!push(&l->texts, QZ_TEXT_QUEUE, severity, text)) {
+        l->stats.tx_replies_dropped++;
+        return false;
+    }
+    return true;
+}
+
+bool qz_link_notice(QzLinkState *l, uint8_t severity, const char *text)
+{
+    if (!l->notice_clock_set) {
+        l->notice_tokens = QZ_NOTICE_BURST;
+        l->notice_refill_us = l->tick_us;
+        l->notice_clock_set = true;
+    }
+    uint64_t periods = (l->tick_us - l->notice_refill_us) / QZ_NOTICE_PERIOD_US;
+    if (periods > 0u) {
+        uint64_t tokens = l->notice_tokens + periods;
+        l->notice_tokens = (uint8_t)(tokens < QZ_NOTICE_BURST ? tokens : QZ_NOTICE_BURST);
+        l->notice_refill_us += periods * QZ_NOTICE_PERIOD_US;
+    }
+    if (l->notice_tokens == 0u || !push(&l->notices, QZ_NOTICE_QUEUE, severity, text)) {
+        l->stats.tx_notices_limited++;
+        return false;
+    }
+    l->notice_tokens--;
     return true;
 }
 

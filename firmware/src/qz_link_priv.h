@@ -32,7 +32,10 @@ static inline void crc_accumulate(uint8_t data, uint16_t *crcAccum)
 enum {
     QZ_COMPONENT_ID = MAV_COMP_ID_AUTOPILOT1,
     QZ_REPLY_QUEUE = 32,          /* ACKs, PARAM_VALUEs, requested messages waiting for room */
-    QZ_TEXT_QUEUE = 8,            /* STATUSTEXTs waiting for room */
+    QZ_TEXT_QUEUE = 8,            /* the vehicle's own STATUSTEXTs waiting for room */
+    QZ_NOTICE_QUEUE = 4,          /* STATUSTEXTs that answer received messages, waiting for room */
+    QZ_NOTICE_BURST = 5,          /* answers said at once before the rate limit bites ... */
+    QZ_NOTICE_PERIOD_US = 200000, /* ... then one per this period */
     QZ_TEXT_LEN = MAVLINK_MSG_STATUSTEXT_FIELD_TEXT_LEN
 };
 
@@ -56,6 +59,12 @@ typedef struct {
     char text[QZ_TEXT_LEN];       /* not NUL-terminated when full, as the message allows */
 } QzTextReply;
 
+/* A ring of STATUSTEXTs waiting for room in the downlink. */
+typedef struct {
+    QzTextReply item[QZ_TEXT_QUEUE];
+    uint8_t head, count;
+} QzTextQueue;
+
 /* A byte stream's framing state (qz_link_frame.c): the bytes of a frame that has not wholly
  * arrived yet, and when the last byte came. */
 typedef struct {
@@ -76,7 +85,6 @@ typedef struct {
      * alignment for the decoders (a Cortex-M4 faults on unaligned float loads). */
     _Alignas(8) mavlink_message_t rx_msg;  /* the frame qz_link_next returned, until its next call */
     _Alignas(8) mavlink_message_t tx_msg;  /* the frame being packed */
-    QzFramer framer;              /* the byte stream's; datagrams need none */
     mavlink_status_t tx_status;   /* .signing points at signing while it is on (set each tick) */
     mavlink_signing_t signing;
     mavlink_signing_streams_t streams;
@@ -98,10 +106,10 @@ typedef struct {
     uint64_t sign_base_us;
     uint8_t system_id;
     QzLinkStats stats;
-    QzReply reply[QZ_REPLY_QUEUE];
     uint8_t reply_head, reply_count;
-    QzTextReply text[QZ_TEXT_QUEUE];
-    uint8_t text_head, text_count;
+    uint8_t notice_tokens;
+    uint64_t notice_refill_us;    /* tick time of the last token added */
+    bool notice_clock_set;
     uint64_t next_due_us[QZ_STREAM_COUNT]; /* telemetry schedule, tick time */
     bool schedule_set;
     /* Derived from the SR_* rates, again on every tick in which a parameter changed (the only way
@@ -117,6 +125,14 @@ typedef struct {
     bool unsigned_noticed;
     bool params_changed;          /* a parameter changed this tick */
     bool hb_armed;                /* the armed bit of the last HEARTBEAT sent */
+    /* The buffers last, the counters and schedule above within short load offsets. */
+    QzReply reply[QZ_REPLY_QUEUE];
+    /* Two queues so that what a sender provokes can never crowd out what the vehicle must say (a
+     * failsafe, a kill, an arming refusal): texts go out before replies, notices after them, and
+     * notices are rate-limited (a token per QZ_NOTICE_PERIOD_US, at most QZ_NOTICE_BURST). */
+    QzTextQueue texts;
+    QzTextQueue notices;
+    QzFramer framer;              /* the byte stream's; datagrams need none */
 } QzLinkState;
 
 _Static_assert(QZ_STREAM_COUNT <= 8, "streams_on and streams_off hold a bit per stream");
@@ -144,8 +160,25 @@ bool qz_link_room(const QzLinkState *l, const QzTx *tx, size_t max_payload);
 void qz_link_emit(QzLinkState *l, QzTx *tx);
 /* Queues a reply; false (and counted) when the queue is full. */
 bool qz_link_reply(QzLinkState *l, const QzReply *reply);
-/* Queues a STATUSTEXT (cut at 50 characters); false (and counted) when the queue is full. */
+/* Queues a STATUSTEXT the vehicle says of itself (its state, failsafes, kills, refusals of an
+ * authenticated command), cut at 50 characters; false (and counted) when the queue is full. */
 bool qz_link_text(QzLinkState *l, uint8_t severity, const char *text);
+/* Queues a STATUSTEXT that answers a received message whoever sent it (an unknown parameter, a
+ * rejected unsigned message): rate-limited, sent after the vehicle's own texts and the replies;
+ * false (and counted in tx_notices_limited) when limited or the queue is full. */
+bool qz_link_notice(QzLinkState *l, uint8_t severity, const char *text);
+/* The next queued STATUSTEXT of q, or NULL; qz_text_pop takes it off after it was sent. */
+static inline const QzTextReply *qz_text_peek(const QzTextQueue *q)
+{
+    return q->count > 0u ? &q->item[q->head] : NULL;
+}
+static inline void qz_text_pop(QzTextQueue *q)
+{
+    if (q->count > 0u) {
+        q->head = (uint8_t)((q->head + 1u) % QZ_TEXT_QUEUE);
+        q->count--;
+    }
+}
 
 /* qz_link_frame.c: the next whole, CRC-checked frame into msg (true), *pos after it; whatever
  * fails a check is abandoned and the bytes after its start byte are scanned again.

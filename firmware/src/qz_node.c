@@ -114,6 +114,25 @@ static void safe_outputs(QzNode *node, QzNodeOutputs *out)
     out->vehicle.q = (QzQuat){1.0f, 0.0f, 0.0f, 0.0f};
 }
 
+/* Every message of this tick's stream bytes, then of each datagram, handled in arrival order. */
+static void receive(QzNode *node, const QzNodeInputs *in)
+{
+    QzLinkState *l = qz_node_link(node);
+    size_t pos = 0;
+    bool authenticated = false;
+    size_t rx_len = in->rx != NULL ? in->rx_len : 0u;
+    while (qz_link_next(l, in->rx, rx_len, &pos, false, in->time_us, &authenticated)) {
+        qz_node_handle(node, &l->rx_msg, authenticated, in->time_us);
+    }
+    for (size_t d = 0; d < in->rx_datagram_count; d++) {
+        const QzDatagram *dg = &in->rx_datagrams[d];
+        pos = 0;
+        while (dg->data != NULL && qz_link_next(l, dg->data, dg->len, &pos, true, in->time_us, &authenticated)) {
+            qz_node_handle(node, &l->rx_msg, authenticated, in->time_us);
+        }
+    }
+}
+
 static void report_arming(QzNode *n, bool armed)
 {
     if (armed != n->was_armed) {
@@ -146,22 +165,13 @@ QzStatus qz_node_step(QzNode *node, const QzNodeInputs *in, QzNodeOutputs *out)
 
     /* The stream is read on a tick without bytes too while a frame is held: such a tick is what
      * ends a frame that stopped halfway (qz_link_frame.c). */
-    size_t pos = 0;
-    bool authenticated = false;
-    size_t rx_len = in->rx != NULL ? in->rx_len : 0u;
-    while ((rx_len > 0u || l->framer.carry_len > 0u) &&
-           qz_link_next(l, in->rx, rx_len, &pos, false, in->time_us, &authenticated)) {
-        qz_node_handle(node, &l->rx_msg, authenticated, in->time_us);
-    }
-    for (size_t d = 0; d < in->rx_datagram_count; d++) {
-        const QzDatagram *dg = &in->rx_datagrams[d];
-        pos = 0;
-        while (dg->data != NULL && qz_link_next(l, dg->data, dg->len, &pos, true, in->time_us, &authenticated)) {
-            qz_node_handle(node, &l->rx_msg, authenticated, in->time_us);
-        }
+    if (in->rx_len > 0u || in->rx_datagram_count > 0u || l->framer.carry_len > 0u) {
+        receive(node, in);
     }
 
-    save_sign_time(node, in->time_us);
+    if (l->signing_on) {
+        save_sign_time(node, in->time_us);
+    }
 
     QzVehicleInputs vin;
     vin.time_us = in->time_us;

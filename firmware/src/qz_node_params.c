@@ -19,25 +19,27 @@ static bool for_us(const QzNode *n, uint8_t target_system, uint8_t target_compon
 
 static bool is_link_param(const QzParamInfo *info) { return strncmp(info->path, "link.", 5) == 0; }
 
-/* Makes a checked candidate set live; save: hand it to the store. */
-static QzStatus commit(QzNode *n, const QzParams *cand, bool vehicle_changed, bool save)
+typedef enum { COMMIT_OK, COMMIT_REFUSED, COMMIT_NOT_SAVED } Commit;
+
+/* Makes a checked candidate set live; save: first hand it to the store, and when the store fails
+ * change nothing, so that a ground station is never told a value took that a restart would lose. */
+static Commit commit(QzNode *n, const QzParams *cand, bool vehicle_changed, bool save)
 {
     QzVehicleSettings vs;
     QzLinkSettings ls;
-    if (qz_params_apply(cand, &vs, &ls) != QZ_OK) {
-        return QZ_ERR_ARG;
+    if (qz_params_apply(cand, &vs, &ls) != QZ_OK) { /* the modules' own checks too: init cannot refuse it below */
+        return COMMIT_REFUSED;
+    }
+    if (save && n->store.save != NULL && n->store.save(n->store.ctx, cand->value, qz_params_count()) != 0) {
+        return COMMIT_NOT_SAVED;
     }
     if (vehicle_changed && qz_vehicle_init(&n->vehicle, &vs) != QZ_OK) {
-        return QZ_ERR_ARG;
+        return COMMIT_REFUSED; /* not reached: qz_params_apply ran the same init */
     }
     n->params = *cand;
     n->link_settings = ls;
     qz_node_link(n)->params_changed = true; /* also what makes qz_node_tx.c re-derive the SR_* periods */
-    if (save && n->store.save != NULL &&
-        n->store.save(n->store.ctx, n->params.value, qz_params_count()) != 0) {
-        qz_link_text(qz_node_link(n), MAV_SEVERITY_WARNING, "Params: the store failed to save");
-    }
-    return QZ_OK;
+    return COMMIT_OK;
 }
 
 QzStatus qz_node_param_change(QzNode *n, size_t index, float value, bool save, QzText *why)
@@ -70,8 +72,9 @@ QzStatus qz_node_param_change(QzNode *n, size_t index, float value, bool save, Q
         }
         return QZ_ERR_ARG;
     }
-    if (commit(n, &cand, vehicle, save) != QZ_OK) {
-        qz_text_str(why, ": refused with the other settings");
+    Commit c = commit(n, &cand, vehicle, save);
+    if (c != COMMIT_OK) {
+        qz_text_str(why, c == COMMIT_NOT_SAVED ? ": not saved, the store failed" : ": refused with the other settings");
         return QZ_ERR_ARG;
     }
     return QZ_OK;
@@ -107,7 +110,7 @@ void qz_node_params_load(QzNode *n)
             bad++;
         }
     }
-    if (loaded > 0u && commit(n, &cand, true, false) != QZ_OK) {
+    if (loaded > 0u && commit(n, &cand, true, false) != COMMIT_OK) {
         qz_link_text(l, MAV_SEVERITY_WARNING, "Params: stored set refused by the modules; defaults in use");
         return;
     }
@@ -180,7 +183,7 @@ void qz_node_param_set(QzNode *n, const mavlink_message_t *msg, bool authenticat
         memcpy(name, m.param_id, QZ_PARAM_NAME_LEN);
         name[QZ_PARAM_NAME_LEN] = '\0';
         qz_text_str(&t, name);
-        qz_link_text(qz_node_link(n), MAV_SEVERITY_WARNING, t.s);
+        qz_link_notice(qz_node_link(n), MAV_SEVERITY_WARNING, t.s); /* anyone may ask: rate-limited */
         return;
     }
     if (!authenticated) {

@@ -35,7 +35,7 @@ void qz_node_reject_unsigned(QzNode *n, const char *what, uint64_t time_us)
     qz_text_str(&t, "Rejected unsigned ");
     qz_text_str(&t, what);
     qz_text_str(&t, " (signing is on)");
-    qz_link_text(l, MAV_SEVERITY_WARNING, t.s);
+    qz_link_notice(l, MAV_SEVERITY_WARNING, t.s);
 }
 
 static float axis(int16_t v, float lo)

@@ -126,6 +126,17 @@ static void streams(QzTxContext *c)
     l->streams_due_us = due;
 }
 
+static void texts(QzLinkState *l, QzTextQueue *q, QzTx *tx)
+{
+    const QzTextReply *t;
+    while ((t = qz_text_peek(q)) != NULL && qz_link_room(l, tx, MAVLINK_MSG_ID_STATUSTEXT_LEN)) {
+        mavlink_msg_statustext_pack_status(l->system_id, QZ_COMPONENT_ID, &l->tx_status, &l->tx_msg,
+                                           t->severity, t->text, 0u, 0u);
+        qz_link_emit(l, tx);
+        qz_text_pop(q);
+    }
+}
+
 void qz_node_transmit(QzNode *n, const QzNodeInputs *in, const QzNodeOutputs *out, QzTx *tx)
 {
     QzTxContext c = {n, qz_node_link(n), in, out, tx};
@@ -150,17 +161,17 @@ void qz_node_transmit(QzNode *n, const QzNodeInputs *in, const QzNodeOutputs *ou
     if (l->next_due_us[QZ_STREAM_HEARTBEAT] <= in->time_us && stream(&c, QZ_STREAM_HEARTBEAT)) {
         l->hb_armed = out->vehicle.armed;
     }
+    /* What the vehicle says of itself first (a failsafe must get through a flood of requests), then
+     * the replies, then the answers in words to what came in. */
+    if (l->texts.count > 0u) {
+        texts(l, &l->texts, tx);
+    }
     while (l->reply_count > 0u && reply(&c, &l->reply[l->reply_head])) {
         l->reply_head = (uint8_t)((l->reply_head + 1u) % QZ_REPLY_QUEUE);
         l->reply_count--;
     }
-    while (l->text_count > 0u && qz_link_room(l, tx, MAVLINK_MSG_ID_STATUSTEXT_LEN)) {
-        const QzTextReply *t = &l->text[l->text_head];
-        mavlink_msg_statustext_pack_status(l->system_id, QZ_COMPONENT_ID, &l->tx_status, &l->tx_msg,
-                                           t->severity, t->text, 0u, 0u);
-        qz_link_emit(l, tx);
-        l->text_head = (uint8_t)((l->text_head + 1u) % QZ_TEXT_QUEUE);
-        l->text_count--;
+    if (l->notices.count > 0u) {
+        texts(l, &l->notices, tx);
     }
     while (l->param_list_next >= 0 && param_value(&c, (size_t)l->param_list_next)) {
         l->param_list_next++;

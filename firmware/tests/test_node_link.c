@@ -215,6 +215,49 @@ static void unsigned_heartbeats_cannot_hold_off_the_failsafe(void)
     QZ_CHECK(ticks == 6 && b.out.failsafe); /* 0.6 s: the first tick past FS_LINK_TIMEOUT */
 }
 
+static int texts_saying(const Bench *bench, const char *needle)
+{
+    int n = 0;
+    for (int k = 0; k < bench->n_frames; k++) {
+        if (bench->frames[k].msgid == MAVLINK_MSG_ID_STATUSTEXT) {
+            mavlink_statustext_t st;
+            mavlink_msg_statustext_decode(&bench->frames[k], &st);
+            char text[51];
+            memcpy(text, st.text, 50);
+            text[50] = '\0';
+            n += strstr(text, needle) != NULL;
+        }
+    }
+    return n;
+}
+
+/* The attack: with signing on, each unsigned PARAM_SET for an unknown name was answered with a
+ * STATUSTEXT quoting it, unlimited, and during such a flood the ground never heard "Failsafe: no
+ * ground link". Answers are now rate-limited and the vehicle's own texts go first. */
+static void a_flood_of_unknown_parameter_sets_cannot_hide_the_failsafe(void)
+{
+    bench_init(&b);
+    qz_node_set_signing_key(&b.node, kKey, kNow10us);
+    bench_gcs_key(&b, kKey, kNow10us + 100u);
+    bench_arm(&b);
+    QZ_CHECK(b.out.vehicle.armed);
+    bench_gcs_key(&b, NULL, 0u); /* the signed ground goes quiet; an unsigned sender floods */
+    int answers = 0, failsafe_said = 0, ticks = 30;  /* 3 s at 10 Hz */
+    for (int k = 0; k < ticks; k++) {
+        for (int j = 0; j < 60; j++) {
+            gcs_param_set(&b, "NO_SUCH_PARAM_X", (float)j);
+        }
+        bench_tick(&b);
+        answers += texts_saying(&b, "no parameter");
+        failsafe_said += texts_saying(&b, "Failsafe");
+    }
+    QZ_CHECK(!b.out.vehicle.armed);
+    QZ_CHECK(failsafe_said == 1);
+    /* At most the burst, then one per 200 ms: 5 + 3 s / 0.2 s. */
+    QZ_CHECK(answers >= 10 && answers <= 5 + 15 + 1);
+    QZ_CHECK(stats().tx_notices_limited > 1000u);
+}
+
 int main(void)
 {
     QZ_RUN(garbage_is_counted_and_never_arms_or_moves_a_motor);
@@ -224,5 +267,6 @@ int main(void)
     QZ_RUN(signing_rejects_unsigned_and_replayed_commands);
     QZ_RUN(a_signature_wrong_in_any_of_its_bytes_is_refused);
     QZ_RUN(unsigned_heartbeats_cannot_hold_off_the_failsafe);
+    QZ_RUN(a_flood_of_unknown_parameter_sets_cannot_hide_the_failsafe);
     QZ_TEST_EXIT();
 }

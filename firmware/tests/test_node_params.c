@@ -9,6 +9,7 @@ typedef struct {
     int saves;
     float stored[QZ_PARAMS_MAX];
     int load_result;
+    bool save_fails;              /* a full disk, a worn flash page */
 } Store;
 
 static int store_load(void *ctx, float *values, size_t n)
@@ -23,6 +24,9 @@ static int store_load(void *ctx, float *values, size_t n)
 static int store_save(void *ctx, const float *values, size_t n)
 {
     Store *s = ctx;
+    if (s->save_fails) {
+        return -1;
+    }
     memcpy(s->saved, values, n * sizeof *values);
     s->saved_n = n;
     s->saves++;
@@ -145,6 +149,32 @@ static void a_rejected_set_echoes_the_old_value_and_says_why(void)
     QZ_CHECK(store.saves == 0);
 }
 
+/* The attack's finding: in an unwritable folder the SITL echoed a PARAM_SET as if it had been
+ * saved. A set the store cannot keep is now refused whole: the old value echoed, the reason said. */
+static void a_set_the_store_cannot_save_is_refused_and_said(void)
+{
+    Store store = {.load_result = 0, .save_fails = true};
+    QzParamStore ps = {&store, store_load, store_save, NULL, NULL};
+    bench_init_store(&b, &ps);
+    const char *names[2] = {"ESC_MAX_DUTY1", "FS_LINK_TIMEOUT"}; /* a vehicle and a link setting */
+    const float values[2] = {10.0f, 2.0f};
+    for (int i = 0; i < 2; i++) {
+        float before = b.node.params.value[qz_params_find(names[i])];
+        gcs_param_set(&b, names[i], values[i]);
+        bench_tick(&b);
+        QZ_CHECK_NEAR(value_of(&b, names[i]).param_value, before, 0.0);
+        QZ_CHECK_NEAR(b.node.params.value[qz_params_find(names[i])], before, 0.0);
+        QZ_CHECK(bench_said(&b, "not saved, the store failed"));
+        QZ_CHECK(!b.out.params_changed);
+    }
+    QZ_CHECK_NEAR(b.node.link_settings.failsafe_timeout_s, 0.5, 0.0);
+    store.save_fails = false; /* the disk has room again: the same set takes */
+    gcs_param_set(&b, "FS_LINK_TIMEOUT", 2.0f);
+    bench_tick(&b);
+    QZ_CHECK_NEAR(b.node.link_settings.failsafe_timeout_s, 2.0, 0.0);
+    QZ_CHECK(store.saves == 1);
+}
+
 static void vehicle_settings_are_frozen_while_armed_link_settings_are_not(void)
 {
     bench_init(&b);
@@ -193,6 +223,7 @@ int main(void)
     QZ_RUN(reads_by_name_and_by_index);
     QZ_RUN(an_accepted_set_is_live_echoed_and_saved);
     QZ_RUN(a_rejected_set_echoes_the_old_value_and_says_why);
+    QZ_RUN(a_set_the_store_cannot_save_is_refused_and_said);
     QZ_RUN(vehicle_settings_are_frozen_while_armed_link_settings_are_not);
     QZ_RUN(stored_values_load_and_bad_ones_are_reported);
     QZ_TEST_EXIT();

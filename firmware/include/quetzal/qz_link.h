@@ -22,7 +22,7 @@
 #define QZ_LINK_FRAME_IDLE_US 50000u
 
 /* 8-byte words of private link state (src/qz_link_priv.h asserts that it fits). */
-#define QZ_LINK_STORAGE_WORDS 320
+#define QZ_LINK_STORAGE_WORDS 352
 
 typedef struct {
     uint64_t storage[QZ_LINK_STORAGE_WORDS];
@@ -45,13 +45,14 @@ typedef enum {
 typedef struct {
     uint32_t rx_bytes;
     uint32_t rx_messages;         /* frames with a good checksum */
-    uint32_t rx_crc_errors;       /* frames dropped for a bad checksum (or an unknown message id) */
+    uint32_t rx_crc_errors;       /* frames dropped for a bad checksum or a header that no message has */
     uint32_t rx_rejected_unsigned;/* state-changing messages without a signature while signing is on */
     uint32_t rx_bad_signature;    /* signed frames whose signature does not verify (dropped) */
     uint32_t rx_replayed;         /* signed frames with an old timestamp: replays (dropped) */
     uint32_t tx_messages;
     uint32_t tx_bytes;
     uint32_t tx_replies_dropped;  /* replies that found the reply queue full (more asked than sent) */
+    uint32_t tx_notices_limited;  /* STATUSTEXT answers to received messages held back by the rate limit */
 } QzLinkStats;
 
 #endif
