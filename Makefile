@@ -157,19 +157,24 @@ fuzz-build: venv
 	@# Optimised (with the sanitizers still on): ten times the runs per second of -O0.
 	cmake -S firmware -B $(FUZZ_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMPILER=clang \
 	      -DQZ_FUZZ=ON $(QZ_CMAKE_PYTHON)
-	cmake --build $(FUZZ_BUILD) -j $(JOBS) --target fuzz_node fuzz_corpus
+	cmake --build $(FUZZ_BUILD) -j $(JOBS) --target fuzz_node fuzz_frame fuzz_corpus
 	rm -rf $(FUZZ_CORPUS) && mkdir -p $(FUZZ_CORPUS)
 	$(FUZZ_BUILD)/fuzz/fuzz_corpus $(FUZZ_CORPUS)
 
-# A short seeded run for make test; make fuzz runs for FUZZ_SECONDS (default 10 minutes).
+# A short seeded run of each target for make test; make fuzz runs each for FUZZ_SECONDS (default
+# 10 minutes). fuzz_node: no crash, no motor moves under signing; fuzz_frame: the framing property
+# (every frame after any garbage found, the framer equal to a reference).
 fuzz-smoke: fuzz-build
 	$(FUZZ_BUILD)/fuzz/fuzz_node -runs=$(FUZZ_RUNS) -seed=1 -max_len=4096 $(FUZZ_CORPUS)
+	$(FUZZ_BUILD)/fuzz/fuzz_frame -runs=$(FUZZ_RUNS) -seed=1 -max_len=4096 $(FUZZ_CORPUS)
 
 FUZZ_SECONDS ?= 600
 fuzz: fuzz-build
-	mkdir -p $(FUZZ_BUILD)/found
+	mkdir -p $(FUZZ_BUILD)/found $(FUZZ_BUILD)/found-frame
 	$(FUZZ_BUILD)/fuzz/fuzz_node -max_total_time=$(FUZZ_SECONDS) -max_len=4096 \
 	    -artifact_prefix=$(FUZZ_BUILD)/found/ $(FUZZ_BUILD)/found $(FUZZ_CORPUS)
+	$(FUZZ_BUILD)/fuzz/fuzz_frame -max_total_time=$(FUZZ_SECONDS) -max_len=4096 \
+	    -artifact_prefix=$(FUZZ_BUILD)/found-frame/ $(FUZZ_BUILD)/found-frame $(FUZZ_CORPUS)
 
 clean:
 	rm -rf $(BUILD) out
