@@ -82,3 +82,34 @@ def test_the_store_file_is_the_timestamp_and_survives_garbage(tmp_path):
     blocked = SignTimeFile(tmp_path / "file" / "x.signing.json")
     (tmp_path / "file").write_text("a file where a folder should be")
     assert blocked.save(1) == -1
+
+
+def test_a_flood_of_unsigned_unknown_parameter_sets_cannot_hide_the_failsafe(tmp_path):
+    """The attack: with signing on, each unsigned PARAM_SET for an unknown name was answered by a
+    STATUSTEXT quoting it, with no limit; during such a flood (4,689 texts in 1.5 s) the ground
+    never saw "Failsafe: no ground link". Answers are now rate-limited and go after the vehicle's
+    own texts."""
+    import socket
+    import time
+
+    s = _signed(tmp_path)
+    flooder = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        assert s.command(MAV_CMD_COMPONENT_ARM_DISARM, 1).result == ACCEPTED
+        vehicle = next(iter(s.conn.clients))
+        spam = mavutil.mavlink.MAVLink(None, srcSystem=77, srcComponent=1)  # unsigned, another sender
+        frame = spam.param_set_encode(1, 1, b"NO_SUCH_PARAM_XY", 1.0, mavutil.mavlink.MAV_PARAM_TYPE_REAL32).pack(spam)
+        texts, end = [], time.monotonic() + 2.5  # the signed ground is silent from here: a link loss
+        while time.monotonic() < end:
+            for _ in range(50):
+                flooder.sendto(frame, vehicle)
+            m = s.conn.recv_match(type="STATUSTEXT", blocking=True, timeout=0.002)
+            while m is not None:
+                texts.append(m.text)
+                m = s.conn.recv_match(type="STATUSTEXT", blocking=False)
+        assert any(t.startswith("Failsafe") for t in texts), texts[-5:]
+        answers = sum("no parameter" in t for t in texts)
+        assert answers <= 5 + 2.5 / 0.2 + 2, answers  # the burst, then one per 200 ms
+    finally:
+        flooder.close()
+        s.stop()
