@@ -17,12 +17,25 @@ FAULTS = ("none", "stuck", "rail_high", "rail_low", "nan")  # in QsFault order
 SENSORS = ("gyro", "acc")
 AXES = ("x", "y", "z")
 
-# [scenario]: name and description are free text, read in scenario.py.
+# The bounds that keep a run's step count finite (docs/scenarios.md, "Limits"): a plant step below
+# 10 us buys no accuracy (the stiffest springs of the model, the ground and the stops, ring at
+# 300 rad/s at most) but would make a 1 ms tick a hundred thousand RK4 steps, and one below that
+# made a run spin for hours; a loop under 1 Hz is no flight controller. The log rate only sets the
+# decimation, but a vanishing one would overflow it.
+MIN_PLANT_STEP_S = 1e-5
+MAX_PLANT_STEP_S = 1e-3
+MIN_FIRMWARE_RATE_HZ = 1.0
+MAX_FIRMWARE_RATE_HZ = 100000.0
+MIN_LOG_RATE_HZ = 1e-3
+MAX_DURATION_S = 1e6
+
+# [scenario]: name and description are free text, read in scenario.py (the name must be a plain
+# file-name token: it names the default output folder).
 SCENARIO = table(
-    positive("duration_s", high=1e6),
+    positive("duration_s", high=MAX_DURATION_S),
     integer("seed", 0, 2**64 - 1),
-    positive("log_rate_hz", high=100000.0),
-    positive("plant_step_s", high=1e-3),
+    Key("log_rate_hz", (), MIN_LOG_RATE_HZ, MAX_FIRMWARE_RATE_HZ),
+    Key("plant_step_s", (), MIN_PLANT_STEP_S, MAX_PLANT_STEP_S),
 )
 
 # QsVehicleParams: [airframe]
@@ -116,7 +129,7 @@ SENSOR = table(
 # QzVehicleSettings and its modules: [firmware], [firmware.attitude], [firmware.esc], [firmware.gyro],
 # [firmware.acc], [firmware.ahrs]
 FIRMWARE = table(
-    positive("rate_hz", high=100000.0),
+    Key("rate_hz", (), MIN_FIRMWARE_RATE_HZ, MAX_FIRMWARE_RATE_HZ),
     choice("estimator", quetzal=0, paper=1),
     refused("imu_rate_hz", "set [firmware] rate_hz instead: the IMU is sampled once per firmware tick"),
     integer("ahrs_divider", 1, 16),

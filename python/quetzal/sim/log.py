@@ -8,13 +8,16 @@ of that tick and the firmware's outputs for it.
 
 from __future__ import annotations
 
+import contextlib
 import json
+import os
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["Log", "FIELDS", "Field", "FLAG_NAMES", "true_attitude", "attitude_error", "quat_mul"]
+__all__ = ["Log", "FIELDS", "Field", "FLAG_NAMES", "true_attitude", "attitude_error", "quat_mul", "atomic_file", "temp_beside"]
 
 FORMAT_VERSION = 2  # 2 added the supervisor's fields (sup_events, failsafe, refused_check, flight_mode)
 # What a version-1 log reads as for the fields it lacks: nothing happened, OPEN_LOOP.
@@ -111,13 +114,18 @@ class Log:
         return len(self.t)
 
     def save(self, path) -> Path:
-        """Writes a compressed .npz: every array, the metadata and a JSON ``units`` map."""
+        """Writes a compressed .npz: every array, the metadata and a JSON ``units`` map.
+
+        The file appears whole or not at all: it is written to a temporary file beside ``path`` and
+        renamed over it, so an interrupted save (a signal, a full disk) leaves any previous file
+        as it was and no partial one.
+        """
         path = Path(path)
         meta = {"scenario_name": np.array(self.scenario), "scenario_toml": np.array(self.scenario_text),
                 "mount": np.array(self.mount), "wall_s": np.array(self.wall_s),
                 "format_version": np.array(FORMAT_VERSION),
                 "units": np.array(json.dumps({f.name: f.unit for f in FIELDS}))}
-        with path.open("wb") as fh:
+        with atomic_file(path) as fh:
             np.savez_compressed(fh, **{name: getattr(self, name) for name in ARRAYS}, **meta)
         return path
 
@@ -143,6 +151,33 @@ class Log:
                 raise
             raise ValueError(f"{path}: not a quetzal sim log ({type(exc).__name__})") from None
         return cls(*meta, **arrays)
+
+
+def temp_beside(path) -> Path:
+    """A new empty file beside ``path`` (same folder, so a rename onto ``path`` is atomic), with an
+    ordinary file's mode (mkstemp's is private), for the caller to fill, rename and remove."""
+    path = Path(path)
+    fd, temp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(fd)
+    mask = os.umask(0o022)
+    os.umask(mask)
+    os.chmod(temp, 0o666 & ~mask)
+    return Path(temp)
+
+
+@contextlib.contextmanager
+def atomic_file(path):
+    """A binary file object whose contents replace ``path`` only when the block completes; on any
+    exception, KeyboardInterrupt included, the temporary file is removed and ``path`` is left as it
+    was."""
+    temp = temp_beside(path)
+    try:
+        with temp.open("wb") as fh:
+            yield fh
+        os.replace(temp, path)
+    except BaseException:
+        temp.unlink(missing_ok=True)
+        raise
 
 
 def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -12,7 +12,7 @@ from matplotlib.figure import Figure
 from quetzal.kinematics import quat_to_euler
 from quetzal.sim.log import Log, true_attitude
 
-__all__ = ["attitude", "rates", "motors", "esc", "battery", "rate_table", "position", "figures"]
+__all__ = ["attitude", "rates", "motors", "esc", "battery", "rate_table", "position", "figures", "file_names"]
 
 _ANGLES = (("roll", "\\phi", 2), ("pitch", "\\theta", 1), ("yaw", "\\psi", 0))  # index into [psi, theta, phi]
 _AXES = ("x", "y", "z")
@@ -132,12 +132,16 @@ def position(log: Log) -> Figure:
     return fig
 
 
+_PLOTS = {"attitude.png": attitude, "rates.png": rates, "motors.png": motors, "esc.png": esc,
+          "battery.png": battery, "rate_table.png": rate_table, "position.png": position}
+
+
+def file_names(mount: str) -> tuple[str, ...]:
+    """The file names :func:`figures` gives for a run on a mount of this kind (before the run)."""
+    return tuple(name for name in _PLOTS if (name != "rate_table.png" or mount == "rate_table")
+                 and (name != "position.png" or mount in ("free", "tether")))
+
+
 def figures(log: Log) -> dict[str, Figure]:
     """File name -> Figure of every plot that applies to the run's mount."""
-    out = {"attitude.png": attitude(log), "rates.png": rates(log), "motors.png": motors(log), "esc.png": esc(log),
-           "battery.png": battery(log)}
-    if log.mount == "rate_table":
-        out["rate_table.png"] = rate_table(log)
-    if log.mount in ("free", "tether"):
-        out["position.png"] = position(log)
-    return out
+    return {name: _PLOTS[name](log) for name in file_names(log.mount)}

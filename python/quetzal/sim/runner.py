@@ -1,7 +1,9 @@
-"""One scenario, one C call: :func:`run` returns the :class:`~quetzal.sim.log.Log`; :func:`summarize` condenses it."""
+"""One scenario, run in pieces of bounded work: :func:`run` returns the :class:`~quetzal.sim.log.Log`;
+:func:`summarize` condenses it."""
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -10,44 +12,65 @@ import numpy as np
 
 from quetzal.core import ffi, lib
 from quetzal.sim import structs
+from quetzal.sim.budget import Limits, check, estimate
 from quetzal.sim.log import FIELDS, FLAG_NAMES, Log, attitude_error
 from quetzal.sim.scenario import Scenario, load_scenario
 from quetzal.sim.schema import ScenarioError
 
-__all__ = ["run", "summarize", "Summary", "gyro_rates"]
+__all__ = ["run", "summarize", "Summary", "gyro_rates", "CHUNK_STEPS"]
 
 _CTYPES = {"f8": "double *", "u1": "uint8_t *", "u2": "uint16_t *", "u4": "uint32_t *", "i1": "int8_t *"}
 _DERIVED = ("gyro_rate",)  # computed here, not by qs_run
+# Ticks and plant steps per qs_run_advance call: a few tenths of a second of work at the loop's
+# speed, so that SIGINT or SIGTERM (whose Python handlers run between C calls) stops a run at once,
+# while the calls themselves cost nothing next to the work in them.
+CHUNK_STEPS = 200_000
 
 
-def run(scenario: Scenario | str | Path) -> Log:
+def run(scenario: Scenario | str | Path, limits: Limits | None = None, *, plots: bool = False,
+        chunk_ticks: int | None = None) -> Log:
     """Runs a scenario (a :class:`Scenario`, or the path of a scenario file) to its end.
 
-    The whole lockstep run (plant, IMU, firmware tick, script) is one
-    ``qs_run`` call; the GIL is released during it. Same scenario and seed, same
-    arrays, bit for bit.
+    The lockstep run (plant, IMU, firmware tick, script) is ``qs_run_start`` and then
+    ``qs_run_advance`` calls of at most :data:`CHUNK_STEPS` ticks and plant steps each (or
+    ``chunk_ticks`` ticks); the GIL is released during each, and a signal's Python handler (a
+    KeyboardInterrupt on SIGINT) runs between them. However the run is cut, the same scenario
+    and seed give the same arrays, bit for bit.
+
+    Before anything is allocated the run's memory and step count are estimated
+    (:func:`quetzal.sim.budget.estimate`; ``plots``: also the memory to draw every row) and
+    checked against ``limits`` (default: :meth:`Limits.from_environment`).
 
     Raises
     ------
+    RunTooLarge
+        A ScenarioError: the run is above the memory or step limit (one line saying which).
     ScenarioError
         For a bad file, or parameters the C side refuses (one line naming the key).
     """
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     built = structs.build(sc)
+    cost = estimate(sc, float(built.scenario.plant.vehicle.esc_rate_hz), plots=plots)
+    check(sc, cost, limits if limits is not None else Limits.from_environment())
     rows = lib.qs_log_rows(built.scenario)
     arrays = {f.name: np.zeros((rows, *f.columns), dtype=f.dtype) for f in FIELDS if f.name not in _DERIVED}
     log = ffi.new("QsLog *")
     log.capacity = rows
-    buffers = []  # the from_buffer objects must outlive the call: the casts do not keep them
+    buffers = []  # the from_buffer objects must outlive the run: the casts do not keep them
     for name, arr in arrays.items():
         buffers.append(ffi.from_buffer(arr))
         setattr(log, name, ffi.cast(_CTYPES[arr.dtype.str[1:]], buffers[-1]))
     err = ffi.new("char[]", structs.ERR_LEN)
+    state = ffi.new("QsRun *")
     start = time.perf_counter()
-    status = lib.qs_run(built.scenario, log, err, structs.ERR_LEN)
-    wall_s = time.perf_counter() - start
-    if status != 0:
+    if lib.qs_run_start(state, built.scenario, log, err, structs.ERR_LEN) != 0:
         raise ScenarioError(sc.source, "run", structs.c_error(err))
+    if chunk_ticks is None:
+        chunk_ticks = max(1, CHUNK_STEPS * cost.ticks // max(cost.steps, 1))
+    chunk_ticks = min(max(1, int(chunk_ticks)), 2**63 - 1)
+    while lib.qs_run_advance(state, chunk_ticks) > 0:
+        pass
+    wall_s = time.perf_counter() - start
     arrays = {name: arr[: log.count] for name, arr in arrays.items()}
     for arr in arrays.values():
         arr.flags.writeable = False  # the Log keeps them as they are, without a copy

@@ -10,6 +10,7 @@ the C field names; :mod:`quetzal.sim.structs` turns them into C structs.
 from __future__ import annotations
 
 import json
+import re
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -27,6 +28,16 @@ __all__ = ["Scenario", "Mount", "Sensors", "Firmware", "Command", "ScenarioError
 DEFAULT_FIRMWARE_RATE_HZ = 1000.0
 DEFAULT_PLANT_STEP_S = 1e-3
 SECTIONS = ("scenario", "airframe", "sensors", "mount", "firmware", "script")
+# A scenario's name is the default output folder (out/sim/NAME) and the plots' title: one plain
+# file-name token, so that no name can reach outside that folder ("..", "a/b") or hide (".x").
+NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,63}")
+_NOT_NAME = re.compile(r"[^A-Za-z0-9._-]+")
+
+
+def name_from_stem(stem: str) -> str:
+    """A file's stem as a scenario name: characters a name may not hold become ``_``."""
+    name = _NOT_NAME.sub("_", stem).lstrip("._-")[:64]
+    return name or "scenario"
 
 
 def _frozen(d: dict) -> Mapping[str, Any]:
@@ -130,7 +141,7 @@ def parse_scenario(data: dict, source: str = "scenario", text: str | None = None
     is called ``default_name``, or else the stem of ``source``.
     """
     try:
-        return _parse(data, source, text, default_name or Path(source).stem or "scenario")
+        return _parse(data, source, text, name_from_stem(default_name or Path(source).stem))
     except Bad as bad:
         raise ScenarioError(source, bad.key, bad.problem) from None
 
@@ -149,6 +160,9 @@ def _parse(data, source, text, default_name) -> Scenario:
     for k, v in texts.items():
         if not isinstance(v, str) or (k == "name" and not v.strip()):
             raise Bad(f"scenario.{k}", f"must be a {'non-empty ' if k == 'name' else ''}string, got {describe(v)}")
+    if "name" in texts and not NAME.fullmatch(texts["name"].strip()):
+        raise Bad("scenario.name", "must be one file-name token of up to 64 letters, digits, '.', '_' and '-', "
+                  f"not starting with '.', '_' or '-' (it names the output folder), got {texts['name']!r}")
     top = section(head, "scenario", K.SCENARIO, extra=("name", "description"))
     if "duration_s" not in top:
         raise Bad("scenario.duration_s", "missing: how long the run lasts, s")
