@@ -205,7 +205,7 @@ def test_quetzal_sitl_refuses_a_bad_file_with_exit_2_and_one_line(tmp_path):
         port = s.getsockname()[1]
     path = write(tmp_path / "p.json", {"params": {"ARM_CHECKS": False}})
     r = subprocess.run([sys.executable, "-m", "quetzal.cli", "sitl", os.path.join(ROOT, DEFAULT_SCENARIO),
-                        "--quiet", "--gcs", f"udp:127.0.0.1:{port}", "--params", str(path)],
+                        "--quiet", "--duration", "1", "--gcs", f"udp:127.0.0.1:{port}", "--params", str(path)],
                        cwd=tmp_path, capture_output=True, text=True, timeout=30)  # refused before it runs
     assert r.returncode == 2, (r.returncode, r.stdout, r.stderr)
     lines = r.stderr.strip().splitlines()
