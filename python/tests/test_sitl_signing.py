@@ -113,3 +113,20 @@ def test_a_flood_of_unsigned_unknown_parameter_sets_cannot_hide_the_failsafe(tmp
     finally:
         flooder.close()
         s.stop()
+
+
+def test_saves_leave_no_temporary_files_and_take_the_umask(tmp_path):
+    import os
+
+    from quetzal.sitl.sign_store import SignTimeFile
+
+    f = SignTimeFile(tmp_path / "params.signing.json")
+    old = os.umask(0o022)
+    try:
+        for t in range(1, 20):
+            assert f.save(t) == 0
+    finally:
+        os.umask(old)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["params.signing.json"]
+    assert (f.path.stat().st_mode & 0o777) == 0o644
+    assert f.load() == (0, 19)

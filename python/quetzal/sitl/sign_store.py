@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from pathlib import Path
 
 __all__ = ["SignTimeFile", "sign_time_path"]
@@ -49,9 +48,12 @@ class SignTimeFile:
     def save(self, timestamp_10us: int) -> int:
         if self.path is None:
             return 0
+        # One fixed temporary name: one SITL writes this file, and a kill mid-write leaves at most
+        # this one file, which the next save overwrites (no litter of random names).
+        tmp = self.path.with_name("." + self.path.name + ".tmp")
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(prefix=".signing-", suffix=".json", dir=self.path.parent)
+            fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o666)  # the umask decides, as for any file
         except OSError:
             return -1
         try:
