@@ -18,11 +18,12 @@ PY_SOURCES   := pyproject.toml setup.py $(wildcard python/quetzal/*.py python/qu
 .PHONY: demo calibrated-demo test bench deps venv c-test arm-test qemu-flight py-test clean
 
 # The paper's workflow: its numbers, then its experiments on the virtual test stand.
+# (--force: a second `make demo` replaces the first one's outputs instead of refusing them.)
 PAPER_SCENARIOS := paper-rate-table paper-verification paper-open-loop-stand
 demo: deps venv
 	$(VENV)/bin/quetzal paper --out out/paper
 	for s in $(PAPER_SCENARIOS); do \
-	    $(VENV)/bin/quetzal sim scenarios/$$s.toml --out out/sim/$$s || exit 1; \
+	    $(VENV)/bin/quetzal sim scenarios/$$s.toml --out out/sim/$$s --force || exit 1; \
 	done
 	$(MAKE) --no-print-directory calibrated-demo
 
@@ -40,11 +41,11 @@ ACC_REST := --set 'mount.profile=[{t_s = 0.0, rate_dps = 0.0}]' --set scenario.d
 calibrated-demo: venv
 	for a in x y z; do \
 	    $(VENV)/bin/quetzal sim scenarios/paper-rate-table.toml --set mount.table_axis_body=$$a \
-	        --out $(CAL_OUT)/rate-table-$$a --no-plots > /dev/null || exit 1; \
+	        --out $(CAL_OUT)/rate-table-$$a --no-plots --force > /dev/null || exit 1; \
 	done
 	for a in $(ACC_UP); do \
 	    $(VENV)/bin/quetzal sim scenarios/paper-rate-table.toml --set mount.table_axis_body=$${a#+} $(ACC_REST) \
-	        --out $(CAL_OUT)/acc-rest$$a --no-plots > /dev/null || exit 1; \
+	        --out $(CAL_OUT)/acc-rest$$a --no-plots --force > /dev/null || exit 1; \
 	done
 	$(VENV)/bin/quetzal calibrate gyro $(CAL_OUT)/rate-table-x/log.npz $(CAL_OUT)/rate-table-y/log.npz \
 	    $(CAL_OUT)/rate-table-z/log.npz --model paper --out $(CAL_OUT)/gyro.json --plot $(CAL_OUT)/gyro.png --force
@@ -52,9 +53,9 @@ calibrated-demo: venv
 	    --model full --out $(CAL_OUT)/acc.json --plot $(CAL_OUT)/acc.png --force
 	$(VENV)/bin/quetzal params $(CAL_OUT)/gyro.json --acc $(CAL_OUT)/acc.json --out $(CAL_OUT)/params.json --force
 	$(VENV)/bin/quetzal sim scenarios/paper-verification.toml --params $(CAL_OUT)/params.json \
-	    --out $(CAL_OUT)/verification
+	    --out $(CAL_OUT)/verification --force
 	$(VENV)/bin/quetzal sim scenarios/stand-stabilized.toml --params $(CAL_OUT)/params.json \
-	    --out $(CAL_OUT)/stand-stabilized
+	    --out $(CAL_OUT)/stand-stabilized --force
 
 test: deps c-test arm-test fuzz-smoke py-test
 
