@@ -102,7 +102,10 @@ def test_bad_arguments_exit_2(args, words, capsys):
     assert words in capsys.readouterr().err
 
 
-def test_a_missing_port_exits_1(capsys, tmp_path):
+def test_a_missing_port_is_bad_input_exit_2(capsys, tmp_path):
+    # A PORT that cannot be opened is the user's input, as gcs's serial:DEVICE is; exit 1 is kept
+    # for a radio that does not answer.
     assert main(["xbee", "setup", str(tmp_path / "ttyNONE"), "--pan", "1", "--addr", "1", "--dest", "2",
-                 "--baud", "9600"]) == 1
-    assert "cannot open" in capsys.readouterr().err
+                 "--baud", "9600"]) == 2
+    err = capsys.readouterr().err
+    assert "cannot open" in err and len(err.splitlines()) == 1

@@ -44,18 +44,27 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
+    import numpy as np
+
     from quetzal.calib import acc, acc_io
-    from quetzal.cli import UsageError, check_outputs, write_and_print
+    from quetzal.cli.common import (UsageError, check_outputs, check_plot, quiet_numerics, require_finite,
+                                    write_and_print)
 
     check_outputs(args.out, args.plot, force=args.force, prog=PROG)
+    check_plot(args.plot, PROG)
     settings = {"min_still_s": args.min_still, "acc_tol": args.acc_tol, "gravity_mps2": args.gravity}
     try:
         records = [acc_io.read_log(path, args.raw_unit) for path in args.logs]
-        cal = acc.calibrate(records, args.model, gravity_mps2=args.gravity, min_duration_s=args.min_still,
-                            acc_tol=args.acc_tol)
-        doc = acc_io.calibration_document(cal, records, sensor_id=args.sensor_id, settings=settings)
+        with quiet_numerics():
+            cal = acc.calibrate(records, args.model, gravity_mps2=args.gravity, min_duration_s=args.min_still,
+                                acc_tol=args.acc_tol)
+            require_finite({"the matrix": cal.matrix, "the bias": cal.bias,
+                            "the residual rms": cal.residual_rms_mps2}, "the accelerometer fit", PROG)
+            doc = acc_io.calibration_document(cal, records, sensor_id=args.sensor_id, settings=settings)
     except acc.AccCalibrationError as exc:
         raise UsageError(str(exc), PROG) from None
+    except np.linalg.LinAlgError:  # the fitted matrix has no inverse (the sensitivity of the JSON)
+        raise UsageError("the accelerometer fit is singular: the data do not determine it", PROG) from None
     return write_and_print(doc, lambda: _figure(cal), lambda: summary_text(cal, len(records)), out=args.out,
                            plot=args.plot, as_json=args.json, prog=PROG)
 

@@ -54,19 +54,26 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     from quetzal.calib import gyro, gyro_io
-    from quetzal.cli import UsageError, check_outputs, write_and_print
+    from quetzal.cli.common import (UsageError, check_outputs, check_plot, quiet_numerics, require_finite,
+                                    write_and_print)
 
     check_outputs(args.out, args.plot, force=args.force, prog=PROG)
+    check_plot(args.plot, PROG)
     settings = {"tolerance_dps": args.tolerance, "min_duration_s": args.min_plateau, "settle_s": args.settle,
                 "temp_degree": args.temp_degree, "g_sensitivity": args.g_sensitivity, "drift": args.drift}
     try:
         records = [gyro_io.read_log(path, args.raw_unit) for path in args.logs]
-        cal = gyro.calibrate(records, args.model, tolerance_dps=args.tolerance, min_duration_s=args.min_plateau,
-                             settle_s=args.settle, g_sensitivity=args.g_sensitivity, drift=args.drift,
-                             temp_degree=args.temp_degree if args.temp_degree == "auto" else int(args.temp_degree))
-        doc = gyro_io.calibration_document(cal, records, sensor_id=args.sensor_id, settings=settings)
+        with quiet_numerics():
+            cal = gyro.calibrate(records, args.model, tolerance_dps=args.tolerance, min_duration_s=args.min_plateau,
+                                 settle_s=args.settle, g_sensitivity=args.g_sensitivity, drift=args.drift,
+                                 temp_degree=args.temp_degree if args.temp_degree == "auto" else int(args.temp_degree))
+            doc = gyro_io.calibration_document(cal, records, sensor_id=args.sensor_id, settings=settings)
     except gyro.GyroCalibrationError as exc:
         raise UsageError(str(exc), PROG) from None
+    # An axis the paper's model did not see is null by design; what was fitted must be a number.
+    fitted = ["xyz".index(a) for a in cal.axes]
+    require_finite({"the matrix": cal.matrix[fitted], "the bias": cal.bias[fitted],
+                    "the residual rms": cal.residual_rms_dps}, "the gyro fit", PROG)
     return write_and_print(doc, lambda: _figure(cal), lambda: summary_text(cal, len(records)), out=args.out,
                            plot=args.plot, as_json=args.json, prog=PROG)
 

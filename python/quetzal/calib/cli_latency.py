@@ -46,14 +46,20 @@ def register(subparsers) -> None:
 def run(args) -> int:
     from quetzal.calib import gyro_io, latency
     from quetzal.calib.gyro_plateaus import GyroCalibrationError
-    from quetzal.cli import UsageError, check_outputs, write_and_print
+    from quetzal.cli.common import (UsageError, check_outputs, check_plot, quiet_numerics, require_finite,
+                                    write_and_print)
 
     check_outputs(args.out, args.plot, force=args.force, prog=PROG)
+    check_plot(args.plot, PROG)
     try:
         records = [gyro_io.read_log(path, args.raw_unit) for path in args.logs]
-        cal = latency.calibrate_latency(records, args.axis, max_delay_s=args.max_delay, tolerance_dps=args.tolerance)
+        with quiet_numerics():
+            cal = latency.calibrate_latency(records, args.axis, max_delay_s=args.max_delay,
+                                            tolerance_dps=args.tolerance)
     except (GyroCalibrationError, latency.LatencyError) as exc:
         raise UsageError(str(exc), PROG) from None
+    require_finite({"the delay": cal.delay_s, "latency_s": cal.latency_s,
+                    **{f"the scale of {lg.source}": lg.scale for lg in cal.logs}}, "the latency fit", PROG)
     settings = {"axis": args.axis or "table", "max_delay_s": args.max_delay, "tolerance_dps": args.tolerance}
     doc = latency_document(cal, settings=settings)
     return write_and_print(doc, lambda: latency_figure(cal, records), lambda: summary_text(cal), out=args.out,

@@ -18,8 +18,6 @@ from quetzal.cli import _finite
 PROG = "quetzal calibrate motors"
 
 
-
-
 def register(subparsers) -> argparse.ArgumentParser:
     """Adds ``motors`` to ``subparsers`` (the ``calibrate`` group's) and returns its parser."""
     p = subparsers.add_parser(
@@ -71,9 +69,10 @@ def run(args) -> int:
 
 def _run(args) -> int:
     from quetzal.calib import motors, motors_io
-    from quetzal.cli import check_outputs, jsonable
+    from quetzal.cli.common import check_outputs, check_plot, jsonable, quiet_numerics
 
     check_outputs(args.out, args.plot, force=args.force, prog=PROG)
+    check_plot(args.plot, PROG)
     if args.esc_min_duty >= args.esc_max_duty:
         raise _Bad(f"--esc-min-duty {args.esc_min_duty:g} must be below --esc-max-duty {args.esc_max_duty:g}")
     settings = motors.Settings(mass_kg=args.mass_kg, esc_min_duty_pct=args.esc_min_duty,
@@ -81,9 +80,11 @@ def _run(args) -> int:
                                kf_n_s2=args.kf, rpm_fit=args.rpm_fit, kv_rpm_per_v=args.kv)
     try:
         series, derived = motors_io.read_bench(args.bench, args.kv)
-        report = motors.analyse(series, settings, derived)
+        with quiet_numerics():
+            report = motors.analyse(series, settings, derived)
     except motors.MotorDataError as exc:
         raise _Bad(str(exc)) from None
+    _require_finite(report)
     for w in report.warnings:
         print(f"{PROG}: warning: {w}", file=sys.stderr)
     doc = {"input": str(args.bench), **jsonable(report)}
@@ -102,6 +103,22 @@ def _run(args) -> int:
     if written:
         print("wrote " + ", ".join(written), file=sys.stderr if args.json else sys.stdout)
     return 0
+
+
+def _require_finite(report) -> None:
+    """Every result the report has (None: the data did not allow it) must be a number: a NaN kF
+    written to the JSON would flow on into quetzal params."""
+    from quetzal.cli.common import require_finite
+
+    for m in report.motors:
+        fields = {"kF": m.kf.k if m.kf else None, "kM": m.km.k if m.km else None,
+                  "the rpm fit": m.rpm_fit.coeffs if m.rpm_fit else None,
+                  "the thrust fit": m.thrust_fit.coeffs if m.thrust_fit else None,
+                  "the thrust-curve factor": m.thrust_curve.factor if m.thrust_curve else None,
+                  **{name: getattr(m, name) for name in (
+                      "start_duty_pct", "saturation_duty_pct", "saturation_rpm", "max_usable_duty_pct",
+                      "lift_duty_pct", "hover_duty_pct", "hover_throttle", "hover_rpm", "tau_up_s", "tau_down_s")}}
+        require_finite(fields, f"motor {m.motor}", PROG)
 
 
 def _f(value, fmt: str = ".2f", scale: float = 1.0) -> str:

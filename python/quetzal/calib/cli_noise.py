@@ -17,6 +17,8 @@ from quetzal.calib.noise_io import UNITS, Channels, LogError, load_log
 
 __all__ = ["register", "run", "Channels", "load_log"]
 
+PROG = "quetzal noise"
+
 
 def register(subparsers) -> None:
     """Adds ``noise`` to a subparsers object (``quetzal COMMAND``)."""
@@ -55,38 +57,36 @@ def run(args) -> int:
     import numpy as np
 
     from quetzal.calib import noise
-    from quetzal.cli import UsageError, check_outputs, jsonable
+    from quetzal.cli.common import UsageError, check_outputs, check_plot, jsonable, quiet_numerics, require_finite
 
-    check_outputs(args.yaml, args.plot, force=args.force, prog="quetzal noise")
-    if args.plot and Path(args.plot).suffix:
-        from matplotlib.figure import Figure
-
-        formats = Figure().canvas.get_supported_filetypes()
-        if Path(args.plot).suffix[1:].lower() not in formats:
-            raise UsageError(f"cannot write a plot as {Path(args.plot).suffix!r}: use one of "
-                             + ", ".join(f".{f}" for f in sorted(formats)))
+    check_outputs(args.yaml, args.plot, force=args.force, prog=PROG)
+    check_plot(args.plot, PROG)
     try:
         ch = load_log(args.log, args.rate, args.columns, args.unit)
     except LogError as exc:
-        raise UsageError(str(exc) if str(exc).startswith(str(args.log)) else f"{args.log}: {exc}") from None
+        raise UsageError(str(exc) if str(exc).startswith(str(args.log)) else f"{args.log}: {exc}", PROG) from None
     axes, notes = [], list(ch.notes)
     for k, (name, sensor) in enumerate(zip(ch.names, ch.sensors)):
         if np.ptp(ch.data[:, k]) == 0.0:  # e.g. noise well below one ADC count: nothing to measure
             notes.append(f"{name} never changes over the log (noise below one count?): skipped")
             continue
         try:
-            axes.append(noise.analyse_axis(ch.data[:, k], ch.sample_rate_hz, name, sensor,
-                                           max_fraction=args.max_tau_fraction, confidence=args.confidence,
-                                           points_per_decade=args.points))
+            with quiet_numerics():
+                axis = noise.analyse_axis(ch.data[:, k], ch.sample_rate_hz, name, sensor,
+                                          max_fraction=args.max_tau_fraction, confidence=args.confidence,
+                                          points_per_decade=args.points)
         except noise.NoiseInputError as exc:
-            raise UsageError(f"{args.log}: {name}: {exc}") from None
+            raise UsageError(f"{args.log}: {name}: {exc}", PROG) from None
+        require_finite({"the white noise": axis.white.value, "the bias instability": axis.bias.value,
+                        "the random walk": axis.random_walk.value}, f"{args.log}: {name}", PROG)
+        axes.append(axis)
     if not axes:
-        raise UsageError(f"{args.log}: no axis changes over the log: there is no noise to measure")
+        raise UsageError(f"{args.log}: no axis changes over the log: there is no noise to measure", PROG)
     try:
         yaml_text = noise.kalibr_yaml(axes, ch.sample_rate_hz, args.rostopic, Path(args.log).name) if args.yaml \
             else None
     except noise.NoiseInputError as exc:
-        raise UsageError(f"{args.log}: {exc}") from None
+        raise UsageError(f"{args.log}: {exc}", PROG) from None
     written = []
     try:
         if yaml_text is not None:
@@ -96,7 +96,7 @@ def run(args) -> int:
             noise.figure(axes, f"quetzal noise: {Path(args.log).name}").savefig(args.plot, dpi=110)
             written.append(args.plot)
     except OSError as exc:
-        raise UsageError(f"cannot write output: {exc.strerror or exc}") from None
+        raise UsageError(f"cannot write output: {exc.strerror or exc}", PROG) from None
     n = ch.data.shape[0]
     doc = {"format_version": 1, "log": str(args.log), "kind": ch.kind, "samples": n,
            "sample_rate_hz": ch.sample_rate_hz, "duration_s": n / ch.sample_rate_hz,

@@ -8,15 +8,19 @@ Exit codes as quetzal.cli.
 from __future__ import annotations
 
 import json
+import math
 import os
 import sys
 from pathlib import Path
 
 PROG = "quetzal params"
+FLOAT32_MAX = 3.4028234663852886e38
 
 
 def register(subparsers) -> None:
     """Adds the ``params`` command to ``subparsers`` (quetzal's top level)."""
+    from quetzal.cli.common import _finite
+
     p = subparsers.add_parser(
         "params", help="turn gyro (and accelerometer, motor) calibration JSON into a firmware parameter file",
         description="Converts the gyro calibration of `quetzal calibrate gyro` (raw units) into the firmware's "
@@ -33,7 +37,7 @@ def register(subparsers) -> None:
     p.add_argument("--latency", metavar="LATENCY.json", help="gyro delay from quetzal calibrate latency "
                    "(writes firmware.ahrs latency_s, the estimator's EST_LATENCY: the delay less half the "
                    "estimator's period)")
-    p.add_argument("--estimator-rate", metavar="HZ", type=float, default=None,
+    p.add_argument("--estimator-rate", metavar="HZ", type=_finite("the estimator rate", 1e-3, 1e6), default=None,
                    help="the rate the firmware's estimator updates at, for --latency (default: --scenario's "
                         "[firmware] rate_hz / ahrs_divider, else the firmware's default)")
     p.add_argument("--out", metavar="PARAMS.json", required=True, help="the parameter file to write")
@@ -44,17 +48,42 @@ def register(subparsers) -> None:
     p.set_defaults(run=run)
 
 
+class _NonFinite(float):
+    """NaN or Infinity as Python's json reads them (JSON itself has no such numbers), marked so
+    that the field holding one can be named."""
+
+
 def _read_json(path: str) -> dict:
     from quetzal.cli import UsageError
 
     try:
-        return json.loads(Path(path).read_text(encoding="utf-8"))
+        doc = json.loads(Path(path).read_text(encoding="utf-8"), parse_constant=_NonFinite)
     except OSError as exc:
         raise UsageError(f"cannot read {path!r}: {exc.strerror or exc}", PROG) from None
     except UnicodeDecodeError:
         raise UsageError(f"{path}: not a text file", PROG) from None
     except json.JSONDecodeError as exc:
         raise UsageError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno})", PROG) from None
+    where = _non_finite(doc, "")
+    if where is not None:
+        raise UsageError(f"{path}: {where[0]} is {where[1]}, not a finite number (a calibration that could not "
+                         "fit a value writes null)", PROG)
+    return doc
+
+
+def _non_finite(value, where: str, limit: float = math.inf):
+    """(field, text) of the first NaN/Infinity (or number beyond ``limit``) in a JSON document, e.g.
+    ("matrix[0][1]", "NaN"); None if there is none."""
+    if isinstance(value, _NonFinite) or (isinstance(value, float) and not abs(value) <= limit):
+        text = str(value).replace("nan", "NaN").replace("inf", "Infinity")
+        return where or "the document", text if not math.isfinite(value) else f"{value:g}"
+    items = value.items() if isinstance(value, dict) else enumerate(value) if isinstance(value, list) else ()
+    for key, item in items:
+        found = _non_finite(item, f"{where}.{key}" if isinstance(key, str) and where else
+                            key if isinstance(key, str) else f"{where}[{key}]", limit)
+        if found is not None:
+            return found
+    return None
 
 
 def _scenario(path: str | None):
@@ -112,6 +141,12 @@ def run(args) -> int:
                                      estimator_rate_hz=_estimator_rate(args, sc) if lat is not None else None)
     except params.ParamsError as exc:
         raise UsageError(str(exc), PROG) from None
+    # The firmware holds floats: a value beyond float32's range (1e308 in a calibration) would be
+    # infinite there, however finite it is here.
+    where = _non_finite(doc["firmware"], "firmware", FLOAT32_MAX)
+    if where is not None:
+        raise UsageError(f"{where[0]} would be {where[1]}, beyond the firmware's float range: the calibration's "
+                         "values are out of range", PROG)
     text = json.dumps(doc, indent=1) + "\n"
     try:
         tmp = out.with_name(out.name + ".tmp")

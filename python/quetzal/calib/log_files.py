@@ -10,7 +10,13 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["is_sim_log", "read_table", "raw_unit", "load_sim_log", "write_json"]
+__all__ = ["is_sim_log", "read_table", "raw_unit", "load_sim_log", "write_json", "VALUE_LIMIT", "TIME_LIMIT"]
+
+# Bounds on a CSV cell, far beyond any sensor (a 32-bit count, 1e9 deg/s or m/s^2) and any clock
+# (1e10 s: Unix time in seconds fits), so that a stray 1e308 is refused by name instead of
+# overflowing the fits' sums of squares.
+VALUE_LIMIT = 1e9
+TIME_LIMIT = 1e10
 
 
 def is_sim_log(path, raw_unit: str, *, error) -> bool:
@@ -62,6 +68,11 @@ def read_table(path, required: tuple, groups: tuple = (), optional: tuple = (), 
         bad = np.flatnonzero(~np.isfinite(col[name]))
         if len(bad):
             raise error(f"{path}: line {rows[bad[0]][0]}, column {name}: {col[name][bad[0]]} (not a finite number)")
+        limit = TIME_LIMIT if name == "t" else VALUE_LIMIT
+        bad = np.flatnonzero(np.abs(col[name]) > limit)
+        if len(bad):
+            raise error(f"{path}: line {rows[bad[0]][0]}, column {name}: {col[name][bad[0]]:g} is not a physical "
+                        f"value (|value| <= {limit:g})")
     back = np.flatnonzero(np.diff(col["t"]) <= 0)
     if len(back):
         k = int(back[0]) + 1

@@ -39,6 +39,13 @@ def read_bench(path: str | Path, kv_rpm_per_v: float = PAPER_KV_RPM_PER_V):
     return parse_bench(text, path.name, kv_rpm_per_v)
 
 
+# The largest magnitude a cell of each column may hold: far beyond any hobby powertrain, so that
+# only a typo (1e308 rpm) is refused, by name, before it overflows the fits' squares.
+LIMITS = {"motor": 1000.0, "duty_pct": 1e6, "rpm": 1e6, "omega_rad_s": 1e5, "vrms_v": 1e4, "vrms_mv": 1e7,
+          "thrust_n": 1e5, "thrust_g": 1e7, "torque_nm": 1e4, "voltage_v": 1e4, "current_a": 1e5, "t": 1e10,
+          "t_s": 1e10}
+
+
 def _number(text: str, column: str, where: str) -> float:
     try:
         value = float(text)
@@ -47,6 +54,9 @@ def _number(text: str, column: str, where: str) -> float:
     if not math.isfinite(value):
         raise MotorDataError(f"{where}: {column} is {text} (NaN and infinity are not data; leave an optional "
                              "cell empty instead)")
+    limit = LIMITS.get(column, 1e9)
+    if abs(value) > limit:
+        raise MotorDataError(f"{where}: {column} {text} is not a physical value (|{column}| <= {limit:g})")
     return value
 
 

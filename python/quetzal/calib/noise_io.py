@@ -23,6 +23,10 @@ GYRO_SUFFIXES = {"_rad_s": ("rad/s", 1.0), "_dps": ("deg/s", math.pi / 180.0), "
 ACC_SUFFIXES = ("_mps2", "_m_s2")
 TIME_NAMES = ("t", "t_s", "time_s", "time")
 UNITS = {"rad/s": 1.0, "deg/s": math.pi / 180.0}
+# Bounds on a CSV cell, as the calibration logs' (quetzal.calib.log_files): beyond any sensor or
+# clock, so a stray 1e308 is refused by name rather than overflowing the Allan sums.
+VALUE_LIMIT = 1e9
+TIME_LIMIT = 1e10
 
 
 class LogError(ValueError):
@@ -122,6 +126,11 @@ def _load_csv(path: Path, rate, columns, unit) -> Channels:
         if not np.all(np.isfinite(values)):
             raise LogError(f"{path}: row {int(np.flatnonzero(~np.isfinite(values))[0]) + 2}, column {name}: "
                            "not a finite number")
+        limit = TIME_LIMIT if name in TIME_NAMES else VALUE_LIMIT
+        big = np.flatnonzero(np.abs(values) > limit)
+        if len(big):
+            raise LogError(f"{path}: row {int(big[0]) + 2}, column {name}: {text[big[0]]} is not a physical value "
+                           f"(|value| <= {limit:g})")
         return values
 
     gyro_units = {_gyro_unit(c, unit) for _, s, c in chosen if s == "gyro"}

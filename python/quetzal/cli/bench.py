@@ -9,7 +9,7 @@ import json
 import sys
 from pathlib import Path
 
-from quetzal.cli.common import UsageError, _count, _finite, _Parser, jsonable, text_table
+from quetzal.cli.common import UsageError, _count, _finite, _Parser, check_outputs, check_plot, jsonable, text_table
 
 
 def register(sub) -> None:
@@ -27,10 +27,25 @@ def register(sub) -> None:
 
 
 def _bench_parser(sub, name: str, **texts):
-    """One bench's parser, with the --json option every bench has."""
+    """One bench's parser, with the --json and --force options every bench has."""
     p = sub.add_parser(name, **texts)
     p.add_argument("--json", metavar="FILE", help="also write the results as JSON to FILE ('-' for stdout only)")
+    p.add_argument("--force", action="store_true", help="replace --json (and --plot) if they exist")
     return p
+
+
+def _checked(run):
+    """``run`` after the checks of the files it will write (new or --force, in a folder that
+    exists, a plot format matplotlib has): a bench takes minutes, its output must not fail after."""
+
+    def checked(args) -> int:
+        json_file = None if args.json == "-" else args.json
+        plot = getattr(args, "plot", None)
+        check_outputs(json_file, plot, force=args.force)
+        check_plot(plot)
+        return run(args)
+
+    return checked
 
 
 def _report(result, format_result, json_arg: str | None) -> None:
@@ -62,7 +77,7 @@ def _add_bench_core(sub) -> None:
     p.add_argument("--samples", type=_count(10, 10_000_000), default=20_000,
                    help="gyro samples for the RK4 (default: %(default)s)")
     p.add_argument("--repeats", type=_count(1, 100), default=5, help="repeats, best kept (default: %(default)s)")
-    p.set_defaults(run=_run_bench_core)
+    p.set_defaults(run=_checked(_run_bench_core))
 
 
 def _run_bench_core(args) -> int:
@@ -94,7 +109,7 @@ def _add_bench_sim(sub) -> None:
                    help="wall time to spend stepping RotorPy (default: %(default)s)")
     p.add_argument("--check-duration", metavar="S", type=_finite("the cross-check duration", 0.01, 60.0),
                    default=5.0, help="simulated seconds of the cross-check (default: %(default)s)")
-    p.set_defaults(run=_run_bench_sim)
+    p.set_defaults(run=_checked(_run_bench_sim))
 
 
 def _run_bench_sim(args) -> int:
@@ -124,20 +139,12 @@ def _add_bench_attitude(sub) -> None:
     p.add_argument("--data", metavar="DIR", required=True, help="folder of BROAD .mat trials")
     p.add_argument("--plot", metavar="FILE", help="write a PNG of the errors and costs to FILE")
     p.add_argument("--repeats", type=_count(1, 100), default=3, help="repeats, best kept (default: %(default)s)")
-    p.set_defaults(run=_run_bench_attitude)
-
-
-def _check_writable(text: str | None) -> None:
-    # Fail before a minute of work, not after it.
-    if text and text != "-" and not Path(text).resolve().parent.is_dir():
-        raise UsageError(f"cannot write {text!r}: its folder does not exist")
+    p.set_defaults(run=_checked(_run_bench_attitude))
 
 
 def _run_bench_attitude(args) -> int:
     from quetzal.bench import attitude, attitude_report, broad
 
-    _check_writable(args.json)
-    _check_writable(args.plot)
     try:
         trials = [broad.load_trial(f) for f in broad.find_trials(args.data)]
     except broad.BroadError as exc:
@@ -176,13 +183,12 @@ def _add_bench_attitude_budget(sub) -> None:
                     "ship; together they bound what an IMU-only estimator can reach (docs/attitude-evaluation.md). "
                     "Data: BROAD, Laidig et al., Data 6(7):72, 2021, CC BY 4.0.")
     p.add_argument("--data", metavar="DIR", required=True, help="folder of BROAD .mat trials")
-    p.set_defaults(run=_run_bench_attitude_budget)
+    p.set_defaults(run=_checked(_run_bench_attitude_budget))
 
 
 def _run_bench_attitude_budget(args) -> int:
     from quetzal.bench import attitude_budget, broad
 
-    _check_writable(args.json)
     try:
         trials = [broad.load_trial(f) for f in broad.find_trials(args.data)]
         result = attitude_budget.run(
@@ -206,14 +212,13 @@ def _add_bench_calib(sub) -> None:
     p.add_argument("--protocol", choices=("recommended", "legacy"), default="recommended",
                    help="recommended: 0, +-150, +-300, +-600 deg/s with rest between (docs/calibration.md); legacy: "
                         "the paper-like 0, 20, 50, 100, 0 deg/s (default: %(default)s)")
-    p.set_defaults(run=_run_bench_calib)
+    p.set_defaults(run=_checked(_run_bench_calib))
 
 
 def _run_bench_calib(args) -> int:
     from quetzal.bench import calib
     from quetzal.calib import GyroCalibrationError
 
-    _check_writable(args.json)
     try:
         result = calib.run(seeds=args.seeds, protocol=args.protocol)
     except GyroCalibrationError as exc:  # our own fit failing on the simulated runs is a failure
@@ -238,7 +243,7 @@ def _add_bench_link(sub) -> None:
         _report(link.run(steps=args.steps), link.format_result, args.json)
         return 0
 
-    p.set_defaults(run=run)
+    p.set_defaults(run=_checked(run))
 
 
 def _add_bench_control(sub) -> None:
@@ -256,4 +261,4 @@ def _add_bench_control(sub) -> None:
         _report(control.run(), control.format_result, args.json)
         return 0
 
-    p.set_defaults(run=run)
+    p.set_defaults(run=_checked(run))

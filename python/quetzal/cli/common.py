@@ -8,10 +8,12 @@ Only the standard library is imported here, so ``--help`` stays instant (numpy i
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import json
 import math
 import sys
+import warnings
 from pathlib import Path
 
 
@@ -85,10 +87,91 @@ def check_outputs(*targets, force: bool, prog: str = "quetzal") -> None:
         if not target:
             continue
         path = Path(target)
+        if path.is_dir():
+            raise UsageError(f"cannot write {str(target)!r}: it is a directory", prog)
         if path.exists() and not force:
             raise UsageError(f"{target} exists (use --force to overwrite it)", prog)
         if not path.resolve().parent.is_dir():
             raise UsageError(f"cannot write {str(target)!r}: its folder does not exist", prog)
+
+
+def check_plot(target, prog: str = "quetzal") -> None:
+    """A figure file (None: not asked for) must have an extension matplotlib can write; a UsageError
+    before any work otherwise (savefig would raise after it)."""
+    if not target:
+        return
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    formats = FigureCanvasBase.get_supported_filetypes()
+    suffix = Path(target).suffix
+    if suffix[1:].lower() not in formats:
+        what = f"as {suffix!r}" if suffix else f"to {str(target)!r} without an extension"
+        raise UsageError(f"cannot write a plot {what}: use one of " + ", ".join(f".{f}" for f in sorted(formats)),
+                         prog)
+
+
+def planned_dir(text: str, names, *, force: bool, prog: str = "quetzal") -> Path:
+    """An output directory and the ``names`` a command will write in it, checked before any work
+    and without creating anything: the directory must be one (or creatable: no file on its path)
+    and each file new, or --force given. :func:`make_dir` creates it when the work is done."""
+    path = Path(text)
+    if path.exists() and not path.is_dir():
+        raise UsageError(f"cannot use {text!r} as the output directory: it is a file", prog)
+    for parent in path.resolve().parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise UsageError(f"cannot use {text!r} as the output directory: {str(parent)!r} is a file", prog)
+            break
+    existing = [n for n in names if (path / n).exists()]
+    if existing and not force:
+        raise UsageError(f"{path / existing[0]} exists (use --force to overwrite the files in {text})", prog)
+    return path
+
+
+def make_dir(path: Path, prog: str = "quetzal") -> Path:
+    """Creates an output directory checked by :func:`planned_dir` (a UsageError if that fails)."""
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UsageError(f"cannot use {str(path)!r} as the output directory: {exc.strerror or exc}", prog) from None
+    return path
+
+
+def file_name(text: str, fallback: str = "unnamed") -> str:
+    """A name read from inside an input (a scenario's name) made one harmless path component, so a
+    default output folder built from it stays inside the folder it is put in: anything but letters,
+    digits, '.', '-' and '_' becomes '_', and leading dots are dropped ('..' is not a name)."""
+    import re
+
+    name = re.sub(r"[^A-Za-z0-9._-]", "_", text).lstrip(".")
+    return name or fallback
+
+
+@contextlib.contextmanager
+def quiet_numerics():
+    """numpy's floating-point warnings (overflow, invalid, divide) and RuntimeWarnings silenced for
+    a fit: they would reach the user as lines of noise. The caller checks the results with
+    :func:`require_finite` instead, which says what failed in one line."""
+    import numpy as np
+
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        yield
+
+
+def require_finite(fields: dict, what: str, prog: str = "quetzal") -> None:
+    """Each value of ``fields`` ({name: number or array}, None skipped) must be finite; a UsageError
+    naming the first that is not, e.g. "the fit gave kF = nan for motor 1"."""
+    import numpy as np
+
+    for name, value in fields.items():
+        if value is None:
+            continue
+        arr = np.asarray(value, dtype=float)
+        if not np.all(np.isfinite(arr)):
+            shown = f"{float(arr):g}" if arr.ndim == 0 else "a non-finite value"
+            raise UsageError(f"{what}: {name} is {shown}; the data do not determine it (check the input's values)",
+                             prog)
 
 
 def write_and_print(doc: dict, figure, summary, *, out: str | None, plot: str | None, as_json: bool,

@@ -12,7 +12,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from quetzal.cli.common import UsageError, _output_dir, check_outputs
+from quetzal.cli.common import UsageError, file_name, make_dir, planned_dir
 from quetzal.cli.sim import _scenario_path
 
 PROG = "quetzal hil"
@@ -62,12 +62,12 @@ def run(args) -> int:
     except sim.ScenarioError as exc:
         raise UsageError(str(exc), PROG) from None
     image = _image(args.image)
-    try:
-        out = _output_dir(args.out or str(Path("out") / "hil" / scenario.name))
-    except UsageError as exc:
-        raise UsageError(str(exc), PROG) from None
-    targets = [out / "hil.npz"] + ([] if args.no_plots else [out / "attitude.png"])
-    check_outputs(*targets, force=args.force, prog=PROG)
+    # The default folder is named from inside the scenario file: made one safe path component, so
+    # that a name such as "../../x" cannot put the outputs outside out/hil.
+    names = ["hil.npz"] + ([] if args.no_plots else ["attitude.png"])
+    out = planned_dir(args.out or str(Path("out") / "hil" / file_name(scenario.name, "scenario")), names,
+                      force=args.force, prog=PROG)
+    targets = [out / n for n in names]
 
     # Logged at the tick rate, the host run has a row for every HIL tick, at the same time.
     reference = dataclasses.replace(scenario, log_rate_hz=scenario.firmware.rate_hz)
@@ -86,6 +86,7 @@ def run(args) -> int:
             print(f"{PROG}: error: {exc}", file=sys.stderr)
             return 1
     compared = _compare(log, host, scenario.firmware.rate_hz)
+    make_dir(out, PROG)
     try:
         _save(log, scenario, compared, targets[0])
         if not args.no_plots:

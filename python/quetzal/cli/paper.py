@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 
-from quetzal.cli.common import UsageError, _count, _finite, _output_dir, jsonable, text_table
+from quetzal.cli.common import UsageError, _count, _finite, jsonable, make_dir, planned_dir, text_table
 
 
 def register(sub) -> None:
@@ -15,11 +15,12 @@ def register(sub) -> None:
                     "rotor speed, classifying each printed number as reproduced, rounding or erratum, "
                     "and reruns the two rotating-table experiments of section V.1 (Figs 11 and 12) on "
                     "synthetic gyro data through the C core's ADC conversion and RK4 integrator. "
-                    "Writes fig10.png, fig11.png, fig12.png and paper.json to --out.")
+                    "Writes fig10.png, fig11.png, fig12.png and paper.json to --out (new files, or --force).")
     p.add_argument("--json", action="store_true", help="print one JSON document instead of the tables")
     p.add_argument("--out", metavar="DIR", default="out/paper",
                    help="directory for the figures and a JSON copy (default: %(default)s)")
     p.add_argument("--no-figures", action="store_true", help="write nothing, only print")
+    p.add_argument("--force", action="store_true", help="replace the figures and paper.json if --out has them")
     p.add_argument("--ramp-rate", metavar="DEG_S", type=_finite("the ramp rate", 0.1, 20.0), default=2.0,
                    help="table rate of the Fig. 12 run, deg/s (default: %(default)s, phi ramps to 76 deg)")
     p.add_argument("--noise", metavar="DEG_S", type=_finite("the noise", 0.0, 20.0), default=None,
@@ -32,7 +33,8 @@ def register(sub) -> None:
 def run(args) -> int:
     from quetzal import paper
 
-    out = None if args.no_figures else _output_dir(args.out)
+    names = ("fig10.png", "fig11.png", "fig12.png", "paper.json")
+    out = None if args.no_figures else planned_dir(args.out, names, force=args.force)
     overrides = {k: v for k, v in (("noise_deg_s", args.noise), ("seed", args.seed)) if v is not None}
     report = paper.reproduce(paper.SensorModel(**overrides), ramp_rate_deg_s=args.ramp_rate)
     doc = jsonable(report)
@@ -42,6 +44,7 @@ def run(args) -> int:
 
         figures = {"fig10.png": plots.fig10_calibration(report.sweep), "fig11.png": plots.fig11_rate(report.fig11),
                    "fig12.png": plots.fig12_angle(report.fig12)}
+        make_dir(out)
         try:
             for name, fig in figures.items():
                 fig.savefig(out / name, dpi=110)

@@ -2,7 +2,9 @@
 
 Actions: arm | disarm | kill | motor-test N DUTY_PCT SECONDS | param get NAME |
 param set NAME VALUE | param load FILE.json. Each waits for the vehicle's heartbeat, does its
-one thing, and exits 0 on success or 1 with a one-line error (exit 2: bad command-line input).
+one thing, and exits 0 on success or 1 with a one-line error when the vehicle does not answer or
+refuses. Exit 2 (one line) is bad input: the command line, a file it names, an existing --tlog
+without --force, or a URL that cannot be opened (no such serial device, a UDP port in use).
 """
 
 from __future__ import annotations
@@ -25,7 +27,8 @@ def register(subparsers) -> None:
         epilog="motor-test takes the ESC duty in % of the 20 ms PWM period: 5 % (1.0 ms, stop) to 10 % "
                "(2.0 ms, full) map linearly to DO_MOTOR_TEST's throttle 0-100 %; the vehicle then applies its "
                "own ESC limits and motor-test cap. After `arm` the vehicle's link-loss failsafe disarms it "
-               "once this command has exited (no ground heartbeat). Exit codes: 0 done, 1 failed, 2 bad input.")
+               "once this command has exited (no ground heartbeat). Exit codes: 0 done, 1 failed (no answer, refused), "
+               "2 bad input (including a URL that cannot be opened and an existing --tlog without --force).")
     p.add_argument("url", metavar="URL", help="udp:HOST:PORT, udpout:HOST:PORT or serial:DEVICE:BAUD")
     p.add_argument("--timeout", metavar="S", type=_finite("the timeout", 0.05, 60.0), default=5.0,
                    help="how long to wait for the vehicle's heartbeat (default: %(default)s s)")
@@ -34,6 +37,7 @@ def register(subparsers) -> None:
     p.add_argument("--tries", type=_count(1, 10), default=3, help="sends before giving up (default: %(default)s)")
     p.add_argument("--signing-key", metavar="FILE", help="sign what is sent with this key (64 hex characters)")
     p.add_argument("--tlog", metavar="FILE", help="record the session to this .tlog from the start")
+    p.add_argument("--force", action="store_true", help="replace --tlog if it exists")
     p.add_argument("--throttle-step", metavar="PCT", type=_finite("the throttle step", 1.0, 50.0), default=5.0,
                    help="UI: throttle change per key press, %% (default: %(default)s)")
     p.add_argument("--test-duty", metavar="DUTY_PCT", type=_finite("the test duty", 5.0, 10.0), default=6.0,
@@ -65,7 +69,9 @@ def _fail(text: str) -> int:
 
 
 def run(args) -> int:
-    from quetzal.cli import UsageError
+    from pathlib import Path
+
+    from quetzal.cli import UsageError, check_outputs
     from quetzal.link import LinkError, open_link, parse_url, read_key_file
     from quetzal.link.param_file import read_param_file
 
@@ -75,10 +81,15 @@ def run(args) -> int:
         values = read_param_file(args.file) if getattr(args, "param_action", None) == "load" else None
     except LinkError as exc:
         raise UsageError(str(exc), PROG) from None
+    check_outputs(args.tlog, force=getattr(args, "force", False), prog=PROG)
     try:
+        if args.tlog and Path(args.tlog).exists():
+            Path(args.tlog).write_bytes(b"")  # --force: the link appends, so a new session starts it afresh
         link = open_link(args.url, signing_key=key, tlog=args.tlog)
-    except LinkError as exc:
-        return _fail(str(exc))
+    except OSError as exc:
+        raise UsageError(f"cannot write {args.tlog!r}: {exc.strerror or exc}", PROG) from None
+    except LinkError as exc:  # the URL names a port or device that cannot be opened: bad input
+        raise UsageError(str(exc), PROG) from None
     try:
         if args.action is None:
             return _run_ui(link, args)

@@ -1,7 +1,8 @@
 """``quetzal log plot FILE.tlog [--out DIR]``: a recorded session as PNG plots.
 
 Writes attitude.png, esc.png, battery.png and link.png to DIR (default out/log/NAME) and prints
-a one-paragraph summary. Exit codes as quetzal.cli (2 for a missing, empty or malformed file).
+a one-paragraph summary. Exit codes as quetzal.cli (2 for a missing, empty or malformed file, or
+for PNGs already in DIR without --force, checked before the file is read).
 """
 
 from __future__ import annotations
@@ -24,20 +25,24 @@ def register(subparsers) -> None:
                                    "by sequence number, heartbeat gaps, arming and status texts).")
     s.add_argument("file", metavar="FILE.tlog")
     s.add_argument("--out", metavar="DIR", help="directory for the PNGs (default: out/log/NAME)")
+    s.add_argument("--force", action="store_true", help="replace the PNGs if --out already has them")
     s.set_defaults(run=run)
 
 
 def run(args) -> int:
-    from quetzal.cli import UsageError, _output_dir
+    from quetzal.cli.common import UsageError, file_name, make_dir, planned_dir
+    from quetzal.log.plot import FIGURES
     from quetzal.log.tlog import TlogError, read_tlog
 
+    # The PNGs must be new (or --force given) before the file is read, and nothing is created
+    # until it has been.
+    out = planned_dir(args.out or str(Path("out/log") / file_name(Path(args.file).stem, "log")), FIGURES,
+                      force=args.force, prog=PROG)
     try:
         data = read_tlog(args.file)
     except TlogError as exc:
         raise UsageError(str(exc), PROG) from None
-    from quetzal.log.plot import FIGURES
-
-    out = _output_dir(args.out or str(Path("out/log") / Path(args.file).stem))
+    make_dir(out, PROG)
     written = []
     try:
         for name, make in FIGURES.items():

@@ -15,7 +15,7 @@ DEFAULT_SCENARIO = Path(__file__).resolve().parents[3] / "scenarios" / "sitl-sta
 
 
 def register(sub) -> None:
-    from quetzal.cli import _finite
+    from quetzal.cli import _count, _finite
 
     p = sub.add_parser(
         "sitl", help="run the firmware and the simulated vehicle live, speaking MAVLink 2",
@@ -28,18 +28,23 @@ def register(sub) -> None:
     p.add_argument("--bind", default="127.0.0.1:0", metavar="HOST:PORT",
                    help="local UDP address (default 127.0.0.1 and a free port)")
     p.add_argument("--serial", action="store_true", help="offer a pseudo-terminal instead of UDP")
-    p.add_argument("--baud", type=int, default=57600, help="serial link rate, bit/s (default 57600)")
-    p.add_argument("--payload", type=int, default=100, help="radio packet payload, bytes (XBee: 100)")
-    p.add_argument("--latency", type=_finite, default=0.01, metavar="S", help="radio packet latency, s")
-    p.add_argument("--loss", type=_finite, default=0.0, help="radio packet loss probability, [0, 1)")
+    p.add_argument("--baud", type=_count(1, 4_000_000), default=57600, help="serial link rate, bit/s (default 57600)")
+    p.add_argument("--payload", type=_count(1, 65_535), default=100, help="radio packet payload, bytes (XBee: 100)")
+    p.add_argument("--latency", type=_finite("the latency", 0.0, 10.0), default=0.01, metavar="S",
+                   help="radio packet latency, s (default 0.01)")
+    p.add_argument("--loss", type=_finite("the loss", 0.0, 0.999), default=0.0,
+                   help="radio packet loss probability, [0, 1)")
     p.add_argument("--serial-link", default=None, metavar="PATH", help="also make PATH a symlink to the terminal")
-    p.add_argument("--speed", type=_finite, default=1.0, metavar="X", help="simulated seconds per wall second")
-    p.add_argument("--duration", type=_finite, default=None, metavar="S", help="stop after S simulated seconds")
+    # Positive: a speed or duration of 0 would never advance or stop at once.
+    p.add_argument("--speed", type=_finite("the speed", 1e-3, 1e4), default=1.0, metavar="X",
+                   help="simulated seconds per wall second (default 1)")
+    p.add_argument("--duration", type=_finite("the duration", 1e-3, 1e9), default=None, metavar="S",
+                   help="stop after S simulated seconds")
     p.add_argument("--params", type=Path, default=None, metavar="FILE",
                    help="parameter file (default: out/sitl/<scenario>/params.json)")
     p.add_argument("--signing-key", type=Path, default=None, metavar="FILE",
                    help="MAVLink 2 signing key: a file with 64 hex characters")
-    p.add_argument("--sysid", type=int, default=1, help="MAVLink system id (default 1)")
+    p.add_argument("--sysid", type=_count(1, 255), default=1, help="MAVLink system id, 1-255 (default 1)")
     p.add_argument("--quiet", action="store_true", help="do not echo the vehicle's STATUSTEXT")
     p.set_defaults(run=run)
 
@@ -50,50 +55,54 @@ def read_key(path: Path) -> bytes:
     try:
         text = path.read_text(encoding="ascii").strip()
     except (OSError, UnicodeDecodeError) as e:
-        raise UsageError(f"--signing-key {path}: cannot read it ({e.__class__.__name__})") from None
+        raise UsageError(f"--signing-key {path}: cannot read it ({e.__class__.__name__})", "quetzal sitl") from None
     try:
         key = bytes.fromhex(text)
     except ValueError:
         key = b""
     if len(key) != 32:
-        raise UsageError(f"--signing-key {path}: expected 64 hex characters")
+        raise UsageError(f"--signing-key {path}: expected 64 hex characters", "quetzal sitl")
     return key
 
 
 def run(args) -> int:
+    """Exit codes as quetzal.cli: a scenario, key, address or terminal that cannot be used at
+    start-up (SitlError, TransportError) is bad input, 2, one line on stderr; warnings go to stderr
+    too, so that stdout holds only the banner and the summary."""
+    import sys
+
     from quetzal.cli import UsageError
     from quetzal.sitl.engine import Engine, SitlError
     from quetzal.sitl.process import serve
     from quetzal.sitl.transport import PtyTransport, TransportError, UdpTransport, parse_host_port
 
-    if not args.speed > 0.0:
-        raise UsageError("--speed must be > 0")
-    if args.duration is not None and not args.duration > 0.0:
-        raise UsageError("--duration must be > 0")
+    prog = "quetzal sitl"
     scenario = args.scenario or DEFAULT_SCENARIO
     if not scenario.is_file():
-        raise UsageError(f"no scenario file {scenario}")
+        raise UsageError(f"no scenario file {scenario}", prog)
     key = read_key(args.signing_key) if args.signing_key else None
     params = args.params or Path("out") / "sitl" / scenario.stem / "params.json"
     try:
+        # The addresses first: they cost nothing to check, the engine builds the whole scenario.
+        if not args.serial:
+            if not args.gcs.startswith("udp:"):
+                raise UsageError(f"--gcs must be udp:HOST:PORT, got {args.gcs!r}", prog)
+            addresses = parse_host_port(args.gcs[4:], "--gcs"), parse_host_port(args.bind, "--bind")
         engine = Engine(scenario, params, system_id=args.sysid, signing_key=key)
         if args.serial:
             transport = PtyTransport(args.baud, args.payload, args.latency, args.loss, link=args.serial_link)
         else:
-            if not args.gcs.startswith("udp:"):
-                raise UsageError(f"--gcs must be udp:HOST:PORT, got {args.gcs!r}")
-            transport = UdpTransport(parse_host_port(args.gcs[4:], "--gcs"), parse_host_port(args.bind, "--bind"))
+            transport = UdpTransport(*addresses)
     except (SitlError, TransportError) as e:
-        print(f"quetzal sitl: error: {e}")
-        return 1
+        raise UsageError(str(e), prog) from None
     for warning in engine.params.warnings:
-        print(f"quetzal sitl: warning: {warning}")
+        print(f"{prog}: warning: {warning}", file=sys.stderr)
     _banner(args, engine, transport, scenario, params)
     try:
         summary = serve(engine, transport, speed=args.speed, duration_s=args.duration, quiet=args.quiet)
     finally:
         transport.close()
-    print(f"quetzal sitl: stopped ({summary['stopped_by']}) at t = {summary['sim_s']:.2f} s simulated, "
+    print(f"{prog}: stopped ({summary['stopped_by']}) at t = {summary['sim_s']:.2f} s simulated, "
           f"{summary['wall_s']:.2f} s wall ({summary['realtime_factor']:.1f}x); "
           f"{engine.params.saves} parameter save(s) to {params}", flush=True)
     return 0

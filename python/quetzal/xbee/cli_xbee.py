@@ -1,7 +1,8 @@
 """``quetzal xbee setup PORT --pan ID --addr A --dest B --baud N``: configure a radio pair member.
 
 Addresses and the PAN id are hex, as the radio and Digi's tools show them (``--pan 3332``,
-``--addr 1``); 0x prefixes are accepted. Exit codes as quetzal.cli.
+``--addr 1``); 0x prefixes are accepted. Exit codes as quetzal.cli: 2 for bad input, including a
+PORT that cannot be opened; 1 when the radio does not answer or refuses a setting.
 """
 
 from __future__ import annotations
@@ -66,13 +67,15 @@ def run(args) -> int:
         raise UsageError(str(exc), PROG) from None
     try:
         port = open_port(args.port, args.port_baud)
-        try:
-            read = configure(port, settings, guard_s=args.guard_time, timeout=args.timeout)
-        finally:
-            port.close()
-    except XBeeError as exc:
+    except XBeeError as exc:  # no such port, or not a serial device: bad input
+        raise UsageError(str(exc), PROG) from None
+    try:
+        read = configure(port, settings, guard_s=args.guard_time, timeout=args.timeout)
+    except XBeeError as exc:  # the radio did not answer or refused: the work failed
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 1
+    finally:
+        port.close()
     print(f"{args.port}: PAN {read['ID']:X}, address {read['MY']:X}, destination {read['DH']:X}:{read['DL']:X}, "
           f"{args.baud} baud (ATBD {read['BD']:X}); saved (ATWR), left command mode")
     return 0
