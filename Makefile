@@ -21,7 +21,7 @@ PY_SOURCES   := pyproject.toml setup.py $(wildcard python/quetzal/*.py python/qu
 # (--force: a second `make demo` replaces the first one's outputs instead of refusing them.)
 PAPER_SCENARIOS := paper-rate-table paper-verification paper-open-loop-stand
 demo: deps venv
-	$(VENV)/bin/quetzal paper --out out/paper
+	$(VENV)/bin/quetzal paper --out out/paper --force
 	for s in $(PAPER_SCENARIOS); do \
 	    $(VENV)/bin/quetzal sim scenarios/$$s.toml --out out/sim/$$s --force || exit 1; \
 	done
@@ -65,14 +65,14 @@ bench: venv arm-build $(VENV)/.rotorpy $(VENV)/.attitude-peers $(VENV)/.imucal
 	$(VENV)/bin/quetzal bench sim
 	mkdir -p out/bench
 	@if [ -d "$(BROAD)" ]; then \
-	    echo "$(VENV)/bin/quetzal bench attitude --data $(BROAD) --json out/bench/attitude.json --plot out/bench/attitude.png"; \
-	    $(VENV)/bin/quetzal bench attitude --data "$(BROAD)" --json out/bench/attitude.json --plot out/bench/attitude.png && \
-	    echo "$(VENV)/bin/quetzal bench attitude-budget --data $(BROAD) --json out/bench/attitude-budget.json" && \
-	    $(VENV)/bin/quetzal bench attitude-budget --data "$(BROAD)" --json out/bench/attitude-budget.json; \
+	    echo "$(VENV)/bin/quetzal bench attitude --data $(BROAD) --json out/bench/attitude.json --plot out/bench/attitude.png --force"; \
+	    $(VENV)/bin/quetzal bench attitude --data "$(BROAD)" --json out/bench/attitude.json --plot out/bench/attitude.png --force && \
+	    echo "$(VENV)/bin/quetzal bench attitude-budget --data $(BROAD) --json out/bench/attitude-budget.json --force" && \
+	    $(VENV)/bin/quetzal bench attitude-budget --data "$(BROAD)" --json out/bench/attitude-budget.json --force; \
 	else echo "skipping bench attitude and attitude-budget: no BROAD trials at $(BROAD) (make bench BROAD=DIR)"; fi
-	$(VENV)/bin/quetzal bench calib --json out/bench/calib.json
-	$(VENV)/bin/quetzal bench link --json out/bench/link.json
-	$(VENV)/bin/quetzal bench control --json out/bench/control.json
+	$(VENV)/bin/quetzal bench calib --json out/bench/calib.json --force
+	$(VENV)/bin/quetzal bench link --json out/bench/link.json --force
+	$(VENV)/bin/quetzal bench control --json out/bench/control.json --force
 
 # RotorPy is only the sim bench's peer, so only `make bench` installs it.
 $(VENV)/.rotorpy: $(VENV)/.installed
