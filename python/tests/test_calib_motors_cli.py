@@ -7,7 +7,7 @@ import json
 import pytest
 from calib_motors_helpers import KF, PNG_MAGIC, RPM, step_log, table2_like, write_csv
 
-from quetzal.calib.cli_motors import register
+from quetzal.cli.calibrate_motors import register
 from quetzal.cli import main as quetzal_main
 
 

@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from quetzal.calib import cli_noise, noise
+from quetzal.calib import noise
 from quetzal.cli import main as quetzal_main
+from quetzal.cli import noise as cli_noise
 
 FS = 100.0  # Hz
 KALIBR_KEYS = {"accelerometer_noise_density", "accelerometer_random_walk", "gyroscope_noise_density",

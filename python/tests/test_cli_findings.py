@@ -84,7 +84,7 @@ def test_bench_json_that_exists_is_refused_before_the_bench_runs(tmp_path, capsy
 
 
 def test_a_name_from_inside_a_file_cannot_leave_the_output_folder():
-    from quetzal.cli.common import file_name
+    from quetzal.outputs import file_name
 
     for name in ("../../etc", "/abs/path", "..", "a/b", ".hidden", ""):
         safe = file_name(name, "scenario")

@@ -79,7 +79,7 @@ class _Watch:
 
 
 def _engine(tmp: Path, params: dict):
-    from quetzal.sitl.cli_sitl import DEFAULT_SCENARIO
+    from quetzal.sitl import DEFAULT_SCENARIO
     from quetzal.sitl.engine import Engine
     from quetzal.sitl.params_file import QUICK_START
 

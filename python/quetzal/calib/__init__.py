@@ -5,8 +5,8 @@ paper's per-axis line or the full error model to the plateaus of rate-table logs
 (:func:`read_log` reads CSV and simulator logs); :func:`static_bias` is the
 boot-time bias at rest. The gyro's delay behind the table: :mod:`quetzal.calib.latency`.
 Accelerometers: :mod:`quetzal.calib.acc`. Noise: :mod:`quetzal.calib.noise` (Allan deviation).
-Motors and ESCs: :mod:`quetzal.calib.motors`. Each topic's command line lives in
-``cli_<topic>.py``.
+Motors and ESCs: :mod:`quetzal.calib.motors`. The commands are in quetzal.cli
+(``calibrate_<topic>.py``, ``noise.py``, ``params.py``); nothing here imports them.
 
 The names below are loaded on first use, so that the command line's start-up
 (``quetzal --help``) does not pay for scipy.

@@ -18,6 +18,7 @@ from quetzal.calib.acc import AccCalibration
 from quetzal.calib.acc_windows import AccCalibrationError, AccRecord
 from quetzal.calib.log_files import is_sim_log, load_sim_log, raw_unit, read_table
 from quetzal.calib.log_files import write_json as _write_json
+from quetzal.report import jsonable
 
 __all__ = ["read_log", "read_csv", "read_sim_log", "calibration_document", "write_json", "FORMAT_VERSION",
            "REQUIRED_COLUMNS"]
@@ -68,8 +69,6 @@ def record_from_sim(log, sc, source: str) -> AccRecord:
 def calibration_document(cal: AccCalibration, records, *, sensor_id: str = "", settings: dict | None = None,
                          date: str | None = None) -> dict:
     """The calibration as the JSON document of docs/calibration.md (NaN as null)."""
-    from quetzal.cli import jsonable
-
     windows = [{"source": w.source, "t_start_s": w.t_start_s, "t_end_s": w.t_end_s, "samples": w.samples,
                 "raw_mean": w.raw_mean, "raw_std": w.raw_std, "raw_sem": w.raw_sem, "ref_mps2": w.ref_mps2,
                 "residual_mps2": r} for w, r in zip(cal.windows, cal.residuals_mps2)]

@@ -19,6 +19,7 @@ from quetzal.calib.gyro import GyroCalibration
 from quetzal.calib.gyro_plateaus import GyroCalibrationError, GyroRecord
 from quetzal.calib.log_files import is_sim_log, load_sim_log, raw_unit, read_table
 from quetzal.calib.log_files import write_json as _write_json
+from quetzal.report import jsonable
 
 __all__ = ["read_log", "read_csv", "read_sim_log", "calibration_document", "write_json", "FORMAT_VERSION",
            "REQUIRED_COLUMNS"]
@@ -83,8 +84,6 @@ def read_sim_log(path) -> GyroRecord:
 def calibration_document(cal: GyroCalibration, records, *, sensor_id: str = "", settings: dict | None = None,
                          date: str | None = None) -> dict:
     """The calibration as the JSON document of docs/calibration.md (NaN as null)."""
-    from quetzal.cli import jsonable
-
     lines = [{"axis": ln.axis, "m": ln.m, "b": ln.b, "m_se": ln.m_se, "b_se": ln.b_se, "gain": ln.gain,
               "points": len(ln.rates_dps), "residual_rms": ln.residual_rms} for ln in cal.lines]
     plateaus = [{"source": p.source, "t_start_s": p.t_start_s, "t_end_s": p.t_end_s, "samples": p.samples,

@@ -14,7 +14,7 @@ already lags the instant of the sample by half a period, so ``latency_s = max(0,
 The result's own ``latency_s`` takes T from the log; ``quetzal params --latency`` takes it from
 the firmware's estimator rate, since d, the sensor's delay in seconds, holds at any rate.
 
-Pure functions on :class:`~quetzal.calib.gyro_plateaus.GyroRecord`; files are cli_latency.py's.
+Pure functions on :class:`~quetzal.calib.gyro_plateaus.GyroRecord`; files are quetzal.cli.calibrate_latency's.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Noise characterisation of inertial sensors by the overlapping Allan deviation (IEEE Std 952 / 1554).
 
 Pure functions on numpy arrays; reading logs (:mod:`quetzal.calib.noise_io`) and writing files
-(:mod:`quetzal.calib.cli_noise`) are the command line's job. A rate signal ``y`` (N,) sampled at
+(:mod:`quetzal.cli.noise`) are the command line's job. A rate signal ``y`` (N,) sampled at
 ``f_s`` is one sensor axis in SI units: rad/s for a gyro, m/s^2 for an accelerometer. Three noise
 terms are identified on its Allan deviation sigma(tau), each on the part of the curve whose
 log-log slope is its own:

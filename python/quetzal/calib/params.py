@@ -6,7 +6,7 @@ firmware's ``qz_gyro`` applies ``omega = cal_matrix · (reading − cal_bias)`` 
 ``z = zero_rate_v / sensitivity_v_per_unit``). Substituting ``counts = (reading + z) / c`` gives
 ``cal_matrix[i, j] = matrix[i, j] / c_j`` and ``cal_bias_j = c_j · bias_j − z_j``.
 
-Pure functions on already-read JSON documents; file I/O and the command are in cli_params.py.
+Pure functions on already-read JSON documents; file I/O and the command are in quetzal.cli.params.
 """
 
 from __future__ import annotations

@@ -1,16 +1,18 @@
 """The ``quetzal`` command.
 
-Each subcommand is a module with a ``register(subparsers)`` that adds its parser and sets ``run``
-to a function taking the parsed arguments and returning an exit code: ``paper``, ``sim``, ``hil`` and
-``bench`` here, the others in their own packages (e.g. quetzal.calib.cli_gyro, quetzal.gcs.cli_gcs),
-imported by ``_registered`` only when the parser is built. Adding a subcommand means listing it in
-``_COMMANDS``. Heavy modules (numpy, matplotlib, the compiled core) are imported inside the ``run``
-functions so ``--help`` is instant and works before the core is built.
+Each subcommand is a module of this package with a ``register(subparsers)`` that adds its parser
+and sets ``run`` to a function taking the parsed arguments and returning an exit code;
+:data:`COMMANDS` below is the one list of them, in the order of ``quetzal --help``
+(``calibrate`` is a group whose own list is in calibrate.py). Adding a subcommand means adding
+its module here. The modules import only the standard library and the leaf helpers
+(quetzal.errors, quetzal.clitypes, quetzal.outputs, quetzal.report, quetzal.numerics) at the
+top; heavy modules (numpy, matplotlib, the compiled core) are imported inside the ``run``
+functions, so ``--help`` is instant and works before the core is built.
+
+This package is the top layer: it imports the others, and none of them imports it
+(python/tests/test_import_layers.py checks both, and that there is no import cycle).
 
 Exit codes: 0 success, 1 the work failed, 2 bad input (one line on stderr).
-
-The names below from quetzal.cli.common (and ``_scenario_path``, which ``quetzal params`` shares)
-are what the subcommands' modules import as ``from quetzal.cli import ...``.
 """
 
 from __future__ import annotations
@@ -20,57 +22,25 @@ import os
 import sys
 
 import quetzal
-from quetzal.cli import bench, hil, paper, sim
-from quetzal.cli.common import (UsageError, _count, _finite, _output_dir, _Parser, check_outputs, jsonable,
-                                text_table, write_and_print)
-from quetzal.cli.sim import _scenario_path
+from quetzal.cli import bench, calibrate, gcs, hil, log, noise, paper, params, sim, sitl, xbee
+from quetzal.clitypes import Parser
+from quetzal.errors import UsageError
 
-__all__ = ["main", "build_parser", "UsageError", "text_table", "jsonable", "check_outputs", "write_and_print"]
+__all__ = ["main", "build_parser", "COMMANDS"]
 
-
-def _add_calibrate(sub) -> None:
-    from quetzal.calib import cli_acc, cli_gyro, cli_latency, cli_motors
-
-    p = sub.add_parser("calibrate", help="calibrate rate gyros and their delay (rate table), accelerometers "
-                                         "(still positions) or motors and ESCs (thrust stand)",
-                       description="The calibration lab: each subcommand fits a model to a log and writes JSON "
-                                   "for the firmware (docs/calibration.md).")
-    group = p.add_subparsers(dest="calibrate", metavar="WHAT", required=True, parser_class=_Parser)
-    cli_gyro.register(group)
-    cli_latency.register(group)
-    cli_acc.register(group)
-    cli_motors.register(group)
-
-
-def _registered(module: str):
-    """The adder of a command whose module registers itself (``register(subparsers)``), imported
-    only when the parser is built."""
-
-    def add(sub) -> None:
-        import importlib
-
-        importlib.import_module(module).register(sub)
-
-    return add
-
-
-_COMMANDS = (paper.register, sim.register, hil.register, _registered("quetzal.sitl.cli_sitl"),
-             _add_calibrate, _registered("quetzal.calib.cli_noise"), _registered("quetzal.calib.cli_params"),
-             bench.register,
-             _registered("quetzal.gcs.cli_gcs"), _registered("quetzal.xbee.cli_xbee"),
-             _registered("quetzal.log.cli_log"))
+COMMANDS = (paper, sim, hil, sitl, calibrate, noise, params, bench, gcs, xbee, log)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(
+    parser = Parser(
         prog="quetzal",
         description="Quetzal: an open software stack for home-built quadrotors. "
                     "Run `quetzal COMMAND --help` for a command's options.",
         epilog="Exit codes: 0 success, 1 failure, 2 bad input.")
     parser.add_argument("--version", action="version", version=f"quetzal {quetzal.__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True, parser_class=_Parser)
-    for add in _COMMANDS:
-        add(sub)
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True, parser_class=Parser)
+    for command in COMMANDS:
+        command.register(sub)
     return parser
 
 

@@ -9,14 +9,17 @@ import json
 import sys
 from pathlib import Path
 
-from quetzal.cli.common import UsageError, _count, _finite, _Parser, check_outputs, check_plot, jsonable, text_table
+from quetzal.clitypes import Parser, count, finite
+from quetzal.errors import UsageError
+from quetzal.outputs import check_outputs, check_plot
+from quetzal.report import jsonable, text_table
 
 
 def register(sub) -> None:
     """Adds ``bench`` and its benches to the top-level subparsers."""
     p = sub.add_parser("bench", help="benchmarks against peers on the same data",
                        description="Side-by-side benchmarks; each prints a table and can write JSON.")
-    benches = p.add_subparsers(dest="bench", metavar="BENCH", required=True, parser_class=_Parser)
+    benches = p.add_subparsers(dest="bench", metavar="BENCH", required=True, parser_class=Parser)
     _add_bench_core(benches)
     _add_bench_sim(benches)
     _add_bench_attitude(benches)
@@ -37,7 +40,6 @@ def _bench_parser(sub, name: str, **texts):
 def _checked(run):
     """``run`` after the checks of the files it will write (new or --force, in a folder that
     exists, a plot format matplotlib has): a bench takes minutes, its output must not fail after."""
-
     def checked(args) -> int:
         json_file = None if args.json == "-" else args.json
         plot = getattr(args, "plot", None)
@@ -73,10 +75,10 @@ def _add_bench_core(sub) -> None:
                     "the same gyro log. Best of --repeats runs, time.perf_counter. With --arm-build, also "
                     "reports the core's Cortex-M4 code size from arm-none-eabi-size.")
     p.add_argument("--arm-build", metavar="DIR", help="an ARM build directory holding libquetzal_core.a")
-    p.add_argument("--angles", type=_count(10, 10_000_000), default=100_000, help="angle sets (default: %(default)s)")
-    p.add_argument("--samples", type=_count(10, 10_000_000), default=20_000,
+    p.add_argument("--angles", type=count(10, 10_000_000), default=100_000, help="angle sets (default: %(default)s)")
+    p.add_argument("--samples", type=count(10, 10_000_000), default=20_000,
                    help="gyro samples for the RK4 (default: %(default)s)")
-    p.add_argument("--repeats", type=_count(1, 100), default=5, help="repeats, best kept (default: %(default)s)")
+    p.add_argument("--repeats", type=count(1, 100), default=5, help="repeats, best kept (default: %(default)s)")
     p.set_defaults(run=_checked(_run_bench_core))
 
 
@@ -102,12 +104,12 @@ def _add_bench_sim(sub) -> None:
                     "Multirotor.step at 1 ms on the same airframe, and feeds one rotor-speed sequence to "
                     "both plants (drag and motor lag off) to report their position and attitude "
                     "divergence. Without rotorpy installed, its parts are skipped with a one-line note.")
-    p.add_argument("--duration", metavar="S", type=_finite("the duration", 0.01, 3600.0), default=60.0,
+    p.add_argument("--duration", metavar="S", type=finite("the duration", 0.01, 3600.0), default=60.0,
                    help="simulated seconds of the timed qs_run (default: %(default)s, 60,000 loop steps)")
-    p.add_argument("--repeats", type=_count(1, 100), default=9, help="repeats, best kept (default: %(default)s)")
-    p.add_argument("--peer-seconds", metavar="S", type=_finite("the RotorPy time", 0.05, 600.0), default=3.0,
+    p.add_argument("--repeats", type=count(1, 100), default=9, help="repeats, best kept (default: %(default)s)")
+    p.add_argument("--peer-seconds", metavar="S", type=finite("the RotorPy time", 0.05, 600.0), default=3.0,
                    help="wall time to spend stepping RotorPy (default: %(default)s)")
-    p.add_argument("--check-duration", metavar="S", type=_finite("the cross-check duration", 0.01, 60.0),
+    p.add_argument("--check-duration", metavar="S", type=finite("the cross-check duration", 0.01, 60.0),
                    default=5.0, help="simulated seconds of the cross-check (default: %(default)s)")
     p.set_defaults(run=_checked(_run_bench_sim))
 
@@ -138,7 +140,7 @@ def _add_bench_attitude(sub) -> None:
                     "Data: BROAD, Laidig et al., Data 6(7):72, 2021, CC BY 4.0.")
     p.add_argument("--data", metavar="DIR", required=True, help="folder of BROAD .mat trials")
     p.add_argument("--plot", metavar="FILE", help="write a PNG of the errors and costs to FILE")
-    p.add_argument("--repeats", type=_count(1, 100), default=3, help="repeats, best kept (default: %(default)s)")
+    p.add_argument("--repeats", type=count(1, 100), default=3, help="repeats, best kept (default: %(default)s)")
     p.set_defaults(run=_checked(_run_bench_attitude))
 
 
@@ -208,7 +210,7 @@ def _add_bench_calib(sub) -> None:
                     "samples, and reports the calibrated output's scale (%%), bias (deg/s) and misalignment (mrad) "
                     "errors against issue 5's targets; once with the default noise, once without the bias "
                     "random walk. Without imucal installed its rows are skipped with a note.")
-    p.add_argument("--seeds", type=_count(1, 100), default=8, help="seeds per configuration (default: %(default)s)")
+    p.add_argument("--seeds", type=count(1, 100), default=8, help="seeds per configuration (default: %(default)s)")
     p.add_argument("--protocol", choices=("recommended", "legacy"), default="recommended",
                    help="recommended: 0, +-150, +-300, +-600 deg/s with rest between (docs/calibration.md); legacy: "
                         "the paper-like 0, 20, 50, 100, 0 deg/s (default: %(default)s)")
@@ -235,7 +237,7 @@ def _add_bench_link(sub) -> None:
                     "loopback UDP and the wall time to the first firmware tick with the new ESC pulse is "
                     "measured (10 Hz and 1 kHz firmware); then the telemetry received over the XBee-like "
                     "serial link at 57600 baud, default rates and every stream at 50 Hz.")
-    p.add_argument("--steps", type=_count(3, 1000), default=20, help="throttle steps per rate (default: %(default)s)")
+    p.add_argument("--steps", type=count(3, 1000), default=20, help="throttle steps per rate (default: %(default)s)")
 
     def run(args) -> int:
         from quetzal.bench import link

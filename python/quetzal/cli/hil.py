@@ -12,8 +12,9 @@ import sys
 import tempfile
 from pathlib import Path
 
-from quetzal.cli.common import UsageError, file_name, make_dir, planned_dir
 from quetzal.cli.sim import _scenario_path
+from quetzal.errors import UsageError
+from quetzal.outputs import file_name, make_dir, planned_dir
 
 PROG = "quetzal hil"
 

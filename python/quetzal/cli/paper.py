@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import json
 
-from quetzal.cli.common import UsageError, _count, _finite, jsonable, make_dir, planned_dir, text_table
+from quetzal.clitypes import count, finite
+from quetzal.errors import UsageError
+from quetzal.outputs import make_dir, planned_dir
+from quetzal.report import jsonable, text_table
 
 
 def register(sub) -> None:
@@ -21,11 +24,11 @@ def register(sub) -> None:
                    help="directory for the figures and a JSON copy (default: %(default)s)")
     p.add_argument("--no-figures", action="store_true", help="write nothing, only print")
     p.add_argument("--force", action="store_true", help="replace the figures and paper.json if --out has them")
-    p.add_argument("--ramp-rate", metavar="DEG_S", type=_finite("the ramp rate", 0.1, 20.0), default=2.0,
+    p.add_argument("--ramp-rate", metavar="DEG_S", type=finite("the ramp rate", 0.1, 20.0), default=2.0,
                    help="table rate of the Fig. 12 run, deg/s (default: %(default)s, phi ramps to 76 deg)")
-    p.add_argument("--noise", metavar="DEG_S", type=_finite("the noise", 0.0, 20.0), default=None,
+    p.add_argument("--noise", metavar="DEG_S", type=finite("the noise", 0.0, 20.0), default=None,
                    help="white noise on the synthetic gyro readings, deg/s 1-sigma (default: 0.8)")
-    p.add_argument("--seed", type=_count(0, 2**32 - 1), default=None,
+    p.add_argument("--seed", type=count(0, 2**32 - 1), default=None,
                    help="seed of the synthetic noise (default: 2011)")
     p.set_defaults(run=run)
 

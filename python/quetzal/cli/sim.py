@@ -10,7 +10,10 @@ import signal
 import sys
 from pathlib import Path
 
-from quetzal.cli.common import UsageError, _count, _finite, _output_dir, jsonable
+from quetzal.clitypes import count, finite
+from quetzal.errors import UsageError
+from quetzal.outputs import output_dir
+from quetzal.report import jsonable
 
 # The checkout (three folders above this file): its scenarios/ also resolve a bare name.
 _REPOSITORY = Path(__file__).resolve().parents[3]
@@ -33,13 +36,13 @@ def register(sub) -> None:
     p.add_argument("--force", action="store_true",
                    help="replace a log.npz or plots already in the output directory (without it they are kept "
                         "and the run is refused)")
-    p.add_argument("--max-memory", metavar="GIB", type=_finite("the memory limit", 1e-9, 1e6), default=None,
+    p.add_argument("--max-memory", metavar="GIB", type=finite("the memory limit", 1e-9, 1e6), default=None,
                    help="refuse a run whose log (and plots) would need more than GIB GiB of memory (default: "
                         "$QUETZAL_SIM_MAX_MEMORY_GIB, else 4)")
-    p.add_argument("--max-steps", metavar="N", type=_finite("the step limit", 1.0, 1e18), default=None,
+    p.add_argument("--max-steps", metavar="N", type=finite("the step limit", 1.0, 1e18), default=None,
                    help="refuse a run of more than N firmware ticks and plant steps (default: "
                         "$QUETZAL_SIM_MAX_STEPS, else 1e10)")
-    p.add_argument("--seed", type=_count(0, 2**64 - 1), default=None, help="override the scenario's seed")
+    p.add_argument("--seed", type=count(0, 2**64 - 1), default=None, help="override the scenario's seed")
     p.add_argument("--params", metavar="PARAMS.json",
                    help="lay a `quetzal params` file's firmware.gyro/esc/acc tables over the scenario's [firmware]")
     p.add_argument("--set", metavar="KEY=VALUE", action="append", default=[], dest="assignments",
@@ -62,7 +65,6 @@ def _scenario_path(text: str) -> Path:
 
 def run(args) -> int:
     from quetzal import sim
-
     from quetzal.sim.overrides import load_scenario_for_run
 
     try:
@@ -155,7 +157,7 @@ def _write(log, out: Path, targets: list, stopped: dict) -> None:
     into place: an interruption before the renames leaves the old files and no new one."""
     from quetzal.sim.log import temp_beside
 
-    _output_dir(str(out))
+    output_dir(str(out))
     temps = []
     try:
         figures = {}

@@ -14,6 +14,11 @@ import math
 from pathlib import Path
 
 from quetzal.calib.noise_io import UNITS, Channels, LogError, load_log
+from quetzal.clitypes import count, finite
+from quetzal.errors import UsageError
+from quetzal.numerics import quiet_numerics, require_finite
+from quetzal.outputs import check_outputs, check_plot
+from quetzal.report import jsonable, text_table
 
 __all__ = ["register", "run", "Channels", "load_log"]
 
@@ -22,8 +27,6 @@ PROG = "quetzal noise"
 
 def register(subparsers) -> None:
     """Adds ``noise`` to a subparsers object (``quetzal COMMAND``)."""
-    from quetzal.cli import _count, _finite
-
     p = subparsers.add_parser(
         "noise", help="Allan-deviation noise characterisation of a still IMU log; Kalibr imu.yaml",
         description="Overlapping Allan deviation of every gyro and accelerometer axis of LOG, recorded with the "
@@ -34,16 +37,16 @@ def register(subparsers) -> None:
                     "log.npz. See docs/calibration.md.",
         epilog="Exit codes: 0 success, 2 bad input (one line on stderr).")
     p.add_argument("log", metavar="LOG", help="CSV log or simulator log.npz")
-    p.add_argument("--rate", metavar="HZ", type=_finite("the sample rate", 1e-6, 1e7),
+    p.add_argument("--rate", metavar="HZ", type=finite("the sample rate", 1e-6, 1e7),
                    help="sample rate, Hz (default: from the time column, which must then be uniform)")
     p.add_argument("--columns", metavar="GX,GY,GZ[,AX,AY,AZ]",
                    help="CSV columns of the gyro (and accelerometer) axes; leave a name empty to skip an axis")
     p.add_argument("--unit", choices=sorted(UNITS), help="unit of gyro columns whose names do not say it")
-    p.add_argument("--max-tau-fraction", metavar="F", type=_finite("the longest cluster", 0.01, 0.5), default=0.2,
+    p.add_argument("--max-tau-fraction", metavar="F", type=finite("the longest cluster", 0.01, 0.5), default=0.2,
                    help="longest cluster time as a fraction of the log (default: %(default)s)")
-    p.add_argument("--confidence", metavar="P", type=_finite("the confidence level", 0.5, 0.999),
+    p.add_argument("--confidence", metavar="P", type=finite("the confidence level", 0.5, 0.999),
                    default=0.683, help="confidence level of the intervals (default: %(default)s, one sigma)")
-    p.add_argument("--points", metavar="N", type=_count(2, 100), default=10,
+    p.add_argument("--points", metavar="N", type=count(2, 100), default=10,
                    help="cluster times per decade (default: %(default)s)")
     p.add_argument("--yaml", metavar="FILE", help="write a Kalibr imu.yaml (needs all six axes)")
     p.add_argument("--rostopic", metavar="TOPIC", default="/imu0", help="rostopic in the yaml (default: %(default)s)")
@@ -57,7 +60,6 @@ def run(args) -> int:
     import numpy as np
 
     from quetzal.calib import noise
-    from quetzal.cli.common import UsageError, check_outputs, check_plot, jsonable, quiet_numerics, require_finite
 
     check_outputs(args.yaml, args.plot, force=args.force, prog=PROG)
     check_plot(args.plot, PROG)
@@ -113,7 +115,6 @@ def run(args) -> int:
 
 def _text(doc: dict, axes) -> str:
     from quetzal.calib import noise
-    from quetzal.cli import text_table
 
     out = [f"Quetzal noise: {doc['log']} ({doc['kind']}, {doc['samples']} samples at {doc['sample_rate_hz']:.6g} Hz, "
            f"{doc['duration_s']:.1f} s); intervals at {doc['confidence']:.1%} confidence"]

@@ -13,7 +13,10 @@ import math
 import sys
 from pathlib import Path
 
-from quetzal.cli import _finite
+from quetzal.clitypes import finite
+from quetzal.numerics import quiet_numerics, require_finite
+from quetzal.outputs import check_outputs, check_plot
+from quetzal.report import jsonable, text_table
 
 PROG = "quetzal calibrate motors"
 
@@ -32,17 +35,17 @@ def register(subparsers) -> argparse.ArgumentParser:
                     "7.6 %). A `vrms_v` column instead of rpm gives Table 2's derived columns (rpm = Kv*Vrms).",
         epilog="Exit codes: 0 success, 2 bad input (one line on stderr).")
     p.add_argument("bench", metavar="BENCH.csv", help="the bench CSV file")
-    p.add_argument("--mass-kg", type=_finite("the mass", 0.001, 1000.0), default=0.4,
+    p.add_argument("--mass-kg", type=finite("the mass", 0.001, 1000.0), default=0.4,
                    help="airframe mass for the lift and hover duties, kg (default: %(default)s, Table 1)")
-    p.add_argument("--esc-min-duty", type=_finite("the ESC's minimum duty", 0.0, 100.0), default=5.0,
+    p.add_argument("--esc-min-duty", type=finite("the ESC's minimum duty", 0.0, 100.0), default=5.0,
                    metavar="PCT", help="the ESC's nominal stop duty, %% (default: %(default)s)")
-    p.add_argument("--esc-max-duty", type=_finite("the ESC's maximum duty", 0.0, 100.0), default=10.0,
+    p.add_argument("--esc-max-duty", type=finite("the ESC's maximum duty", 0.0, 100.0), default=10.0,
                    metavar="PCT", help="the ESC's nominal full-throttle duty, %% (default: %(default)s)")
-    p.add_argument("--kf", type=_finite("kF", 1e-12, 1.0), default=None, metavar="N_S2",
+    p.add_argument("--kf", type=finite("kF", 1e-12, 1.0), default=None, metavar="N_S2",
                    help="thrust coefficient kF, N/(rad/s)^2, for lift and hover when the bench has no thrust")
-    p.add_argument("--kv", type=_finite("Kv", 1.0, 100000.0), default=1050.0,
+    p.add_argument("--kv", type=finite("Kv", 1.0, 100000.0), default=1050.0,
                    help="motor Kv, rpm/V, for a vrms_v column (default: %(default)s, Table 1)")
-    p.add_argument("--spin-rpm", type=_finite("the spin threshold", 0.0, 1e6), default=100.0, metavar="RPM",
+    p.add_argument("--spin-rpm", type=finite("the spin threshold", 0.0, 1e6), default=100.0, metavar="RPM",
                    help="a motor above this counts as spinning (default: %(default)s)")
     p.add_argument("--rpm-fit", choices=("auto", "linear", "quadratic"), default="auto",
                    help="rpm-vs-duty fit; auto keeps the quadratic term when an F-test says so (default)")
@@ -69,7 +72,6 @@ def run(args) -> int:
 
 def _run(args) -> int:
     from quetzal.calib import motors, motors_io
-    from quetzal.cli.common import check_outputs, check_plot, jsonable, quiet_numerics
 
     check_outputs(args.out, args.plot, force=args.force, prog=PROG)
     check_plot(args.plot, PROG)
@@ -108,8 +110,6 @@ def _run(args) -> int:
 def _require_finite(report) -> None:
     """Every result the report has (None: the data did not allow it) must be a number: a NaN kF
     written to the JSON would flow on into quetzal params."""
-    from quetzal.cli.common import require_finite
-
     for m in report.motors:
         fields = {"kF": m.kf.k if m.kf else None, "kM": m.km.k if m.km else None,
                   "the rpm fit": m.rpm_fit.coeffs if m.rpm_fit else None,
@@ -133,8 +133,6 @@ def _pm(value, se, fmt: str) -> str:
 
 def format_report(r) -> str:
     """The report as plain tables (what ``run`` prints without --json)."""
-    from quetzal.cli import text_table
-
     s = r.settings
     out = [f"Motor and ESC characterisation: {len(r.motors)} motor(s), "
            f"{'timed step log' if r.timed else 'steady points'}; airframe {s.mass_kg:g} kg, "

@@ -11,13 +11,15 @@ from __future__ import annotations
 
 import sys
 
+from quetzal.clitypes import Parser, count, finite
+from quetzal.errors import UsageError
+from quetzal.outputs import check_outputs
+
 PROG = "quetzal gcs"
 
 
 def register(subparsers) -> None:
     """Adds the ``gcs`` command to ``subparsers`` (quetzal's top level)."""
-    from quetzal.cli import _Parser, _count, _finite
-
     p = subparsers.add_parser(
         "gcs", help="ground station: the terminal UI, or one command (arm, kill, motor-test, param ...)",
         description="Connects to a MAVLink vehicle (quetzal sitl, a board over an XBee, PX4 or ArduPilot SITL). "
@@ -30,34 +32,34 @@ def register(subparsers) -> None:
                "once this command has exited (no ground heartbeat). Exit codes: 0 done, 1 failed (no answer, refused), "
                "2 bad input (including a URL that cannot be opened and an existing --tlog without --force).")
     p.add_argument("url", metavar="URL", help="udp:HOST:PORT, udpout:HOST:PORT or serial:DEVICE:BAUD")
-    p.add_argument("--timeout", metavar="S", type=_finite("the timeout", 0.05, 60.0), default=5.0,
+    p.add_argument("--timeout", metavar="S", type=finite("the timeout", 0.05, 60.0), default=5.0,
                    help="how long to wait for the vehicle's heartbeat (default: %(default)s s)")
-    p.add_argument("--reply-timeout", metavar="S", type=_finite("the reply timeout", 0.05, 10.0), default=1.0,
+    p.add_argument("--reply-timeout", metavar="S", type=finite("the reply timeout", 0.05, 10.0), default=1.0,
                    help="wait for each COMMAND_ACK / PARAM_VALUE before resending (default: %(default)s s)")
-    p.add_argument("--tries", type=_count(1, 10), default=3, help="sends before giving up (default: %(default)s)")
+    p.add_argument("--tries", type=count(1, 10), default=3, help="sends before giving up (default: %(default)s)")
     p.add_argument("--signing-key", metavar="FILE", help="sign what is sent with this key (64 hex characters)")
     p.add_argument("--tlog", metavar="FILE", help="record the session to this .tlog from the start")
     p.add_argument("--force", action="store_true", help="replace --tlog if it exists")
-    p.add_argument("--throttle-step", metavar="PCT", type=_finite("the throttle step", 1.0, 50.0), default=5.0,
+    p.add_argument("--throttle-step", metavar="PCT", type=finite("the throttle step", 1.0, 50.0), default=5.0,
                    help="UI: throttle change per key press, %% (default: %(default)s)")
-    p.add_argument("--test-duty", metavar="DUTY_PCT", type=_finite("the test duty", 5.0, 10.0), default=6.0,
+    p.add_argument("--test-duty", metavar="DUTY_PCT", type=finite("the test duty", 5.0, 10.0), default=6.0,
                    help="UI: duty of the 1-4 motor-test keys, %% (default: %(default)s)")
-    p.add_argument("--test-seconds", metavar="S", type=_finite("the test time", 0.1, 60.0), default=2.0,
+    p.add_argument("--test-seconds", metavar="S", type=finite("the test time", 0.1, 60.0), default=2.0,
                    help="UI: length of a motor test (default: %(default)s s)")
-    actions = p.add_subparsers(dest="action", metavar="ACTION", required=False, parser_class=_Parser)
+    actions = p.add_subparsers(dest="action", metavar="ACTION", required=False, parser_class=Parser)
     actions.add_parser("arm", help="arm (COMMAND_LONG 400, param1 = 1)")
     actions.add_parser("disarm", help="disarm (COMMAND_LONG 400, param1 = 0)")
     actions.add_parser("kill", help="stop the motors at once from any state (400 with param2 = 21196)")
     mt = actions.add_parser("motor-test", help="spin one motor (DO_MOTOR_TEST, disarmed only)")
-    mt.add_argument("motor", metavar="N", type=_count(1, 4), help="motor 1-4")
-    mt.add_argument("duty", metavar="DUTY_PCT", type=_finite("DUTY_PCT", 5.0, 10.0), help="ESC duty, 5-10 %%")
-    mt.add_argument("seconds", metavar="SECONDS", type=_finite("SECONDS", 0.1, 60.0), help="how long")
+    mt.add_argument("motor", metavar="N", type=count(1, 4), help="motor 1-4")
+    mt.add_argument("duty", metavar="DUTY_PCT", type=finite("DUTY_PCT", 5.0, 10.0), help="ESC duty, 5-10 %%")
+    mt.add_argument("seconds", metavar="SECONDS", type=finite("SECONDS", 0.1, 60.0), help="how long")
     param = actions.add_parser("param", help="read, set or upload parameters")
-    pa = param.add_subparsers(dest="param_action", metavar="get|set|load", required=True, parser_class=_Parser)
+    pa = param.add_subparsers(dest="param_action", metavar="get|set|load", required=True, parser_class=Parser)
     pa.add_parser("get", help="print one parameter").add_argument("name", metavar="NAME")
     ps = pa.add_parser("set", help="set one parameter and check the vehicle kept it")
     ps.add_argument("name", metavar="NAME")
-    ps.add_argument("value", metavar="VALUE", type=_finite("VALUE", -3.4e38, 3.4e38))
+    ps.add_argument("value", metavar="VALUE", type=finite("VALUE", -3.4e38, 3.4e38))
     pa.add_parser("load", help="set every parameter of a JSON file ({\"NAME\": value} or quetzal params output)"
                   ).add_argument("file", metavar="FILE.json")
     p.set_defaults(run=run)
@@ -71,7 +73,6 @@ def _fail(text: str) -> int:
 def run(args) -> int:
     from pathlib import Path
 
-    from quetzal.cli import UsageError, check_outputs
     from quetzal.link import LinkError, open_link, parse_url, read_key_file
     from quetzal.link.param_file import read_param_file
 

@@ -9,14 +9,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
-__all__ = ["register", "run"]
+from quetzal.clitypes import count, finite
+from quetzal.errors import UsageError
+from quetzal.sitl import DEFAULT_SCENARIO
 
-DEFAULT_SCENARIO = Path(__file__).resolve().parents[3] / "scenarios" / "sitl-stand.toml"
+__all__ = ["register", "run"]
 
 
 def register(sub) -> None:
-    from quetzal.cli import _count, _finite
-
     p = sub.add_parser(
         "sitl", help="run the firmware and the simulated vehicle live, speaking MAVLink 2",
         description="Software in the loop: the firmware application (qz_node) and the simulator's plant, "
@@ -28,30 +28,28 @@ def register(sub) -> None:
     p.add_argument("--bind", default="127.0.0.1:0", metavar="HOST:PORT",
                    help="local UDP address (default 127.0.0.1 and a free port)")
     p.add_argument("--serial", action="store_true", help="offer a pseudo-terminal instead of UDP")
-    p.add_argument("--baud", type=_count(1, 4_000_000), default=57600, help="serial link rate, bit/s (default 57600)")
-    p.add_argument("--payload", type=_count(1, 65_535), default=100, help="radio packet payload, bytes (XBee: 100)")
-    p.add_argument("--latency", type=_finite("the latency", 0.0, 10.0), default=0.01, metavar="S",
+    p.add_argument("--baud", type=count(1, 4_000_000), default=57600, help="serial link rate, bit/s (default 57600)")
+    p.add_argument("--payload", type=count(1, 65_535), default=100, help="radio packet payload, bytes (XBee: 100)")
+    p.add_argument("--latency", type=finite("the latency", 0.0, 10.0), default=0.01, metavar="S",
                    help="radio packet latency, s (default 0.01)")
-    p.add_argument("--loss", type=_finite("the loss", 0.0, 0.999), default=0.0,
+    p.add_argument("--loss", type=finite("the loss", 0.0, 0.999), default=0.0,
                    help="radio packet loss probability, [0, 1)")
     p.add_argument("--serial-link", default=None, metavar="PATH", help="also make PATH a symlink to the terminal")
     # Positive: a speed or duration of 0 would never advance or stop at once.
-    p.add_argument("--speed", type=_finite("the speed", 1e-3, 1e4), default=1.0, metavar="X",
+    p.add_argument("--speed", type=finite("the speed", 1e-3, 1e4), default=1.0, metavar="X",
                    help="simulated seconds per wall second (default 1)")
-    p.add_argument("--duration", type=_finite("the duration", 1e-3, 1e9), default=None, metavar="S",
+    p.add_argument("--duration", type=finite("the duration", 1e-3, 1e9), default=None, metavar="S",
                    help="stop after S simulated seconds")
     p.add_argument("--params", type=Path, default=None, metavar="FILE",
                    help="parameter file (default: out/sitl/<scenario>/params.json)")
     p.add_argument("--signing-key", type=Path, default=None, metavar="FILE",
                    help="MAVLink 2 signing key: a file with 64 hex characters")
-    p.add_argument("--sysid", type=_count(1, 255), default=1, help="MAVLink system id, 1-255 (default 1)")
+    p.add_argument("--sysid", type=count(1, 255), default=1, help="MAVLink system id, 1-255 (default 1)")
     p.add_argument("--quiet", action="store_true", help="do not echo the vehicle's STATUSTEXT")
     p.set_defaults(run=run)
 
 
 def read_key(path: Path) -> bytes:
-    from quetzal.cli import UsageError
-
     try:
         text = path.read_text(encoding="ascii").strip()
     except (OSError, UnicodeDecodeError) as e:
@@ -71,7 +69,6 @@ def run(args) -> int:
     too, so that stdout holds only the banner and the summary."""
     import sys
 
-    from quetzal.cli import UsageError
     from quetzal.sitl.engine import Engine, SitlError
     from quetzal.sitl.process import serve
     from quetzal.sitl.transport import PtyTransport, TransportError, UdpTransport, parse_host_port

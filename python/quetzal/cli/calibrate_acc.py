@@ -9,7 +9,11 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from quetzal.cli import _finite
+from quetzal.clitypes import finite
+from quetzal.errors import UsageError
+from quetzal.numerics import quiet_numerics, require_finite
+from quetzal.outputs import check_outputs, check_plot
+from quetzal.report import text_table, write_and_print
 
 PROG = "quetzal calibrate acc"
 
@@ -34,11 +38,11 @@ def register(subparsers) -> None:
     p.add_argument("--sensor-id", metavar="ID", default="", help="sensor identifier stored in the JSON")
     p.add_argument("--raw-unit", choices=("auto", "counts", "m/s^2"), default="auto",
                    help="unit of the CSV readings (default: auto, whole numbers are counts)")
-    p.add_argument("--gravity", metavar="M_S2", type=_finite("the gravity", 1.0, 30.0), default=None,
+    p.add_argument("--gravity", metavar="M_S2", type=finite("the gravity", 1.0, 30.0), default=None,
                    help="local gravity, m/s^2 (default: the simulator's, else 9.80665)")
-    p.add_argument("--min-still", metavar="S", type=_finite("the still duration", 1e-3, 1e6), default=1.0,
+    p.add_argument("--min-still", metavar="S", type=finite("the still duration", 1e-3, 1e6), default=1.0,
                    help="shortest still window, s (default: %(default)s)")
-    p.add_argument("--acc-tol", metavar="STD", type=_finite("the accelerometer tolerance", 1e-9, 1e6),
+    p.add_argument("--acc-tol", metavar="STD", type=finite("the accelerometer tolerance", 1e-9, 1e6),
                    help="largest accelerometer std in a still window, raw units (default: 2 counts or 0.2 m/s^2)")
     p.set_defaults(run=run)
 
@@ -47,8 +51,6 @@ def run(args) -> int:
     import numpy as np
 
     from quetzal.calib import acc, acc_io
-    from quetzal.cli.common import (UsageError, check_outputs, check_plot, quiet_numerics, require_finite,
-                                    write_and_print)
 
     check_outputs(args.out, args.plot, force=args.force, prog=PROG)
     check_plot(args.plot, PROG)
@@ -92,8 +94,6 @@ def _figure(cal):
 
 
 def summary_text(cal, n_logs: int) -> str:
-    from quetzal.cli import text_table
-
     unit = cal.raw_unit
     f3 = lambda v, d: " ".join(f"{x:+.{d}f}" if math.isfinite(x) else "-" for x in v)  # noqa: E731
     out = [f"Quetzal accelerometer calibration: {cal.model} model ({cal.parameters} parameters"

@@ -13,14 +13,16 @@ import os
 import sys
 from pathlib import Path
 
+from quetzal.clitypes import finite
+from quetzal.errors import UsageError
+from quetzal.outputs import check_outputs
+
 PROG = "quetzal params"
 FLOAT32_MAX = 3.4028234663852886e38
 
 
 def register(subparsers) -> None:
     """Adds the ``params`` command to ``subparsers`` (quetzal's top level)."""
-    from quetzal.cli.common import _finite
-
     p = subparsers.add_parser(
         "params", help="turn gyro (and accelerometer, motor) calibration JSON into a firmware parameter file",
         description="Converts the gyro calibration of `quetzal calibrate gyro` (raw units) into the firmware's "
@@ -37,7 +39,7 @@ def register(subparsers) -> None:
     p.add_argument("--latency", metavar="LATENCY.json", help="gyro delay from quetzal calibrate latency "
                    "(writes firmware.ahrs latency_s, the estimator's EST_LATENCY: the delay less half the "
                    "estimator's period)")
-    p.add_argument("--estimator-rate", metavar="HZ", type=_finite("the estimator rate", 1e-3, 1e6), default=None,
+    p.add_argument("--estimator-rate", metavar="HZ", type=finite("the estimator rate", 1e-3, 1e6), default=None,
                    help="the rate the firmware's estimator updates at, for --latency (default: --scenario's "
                         "[firmware] rate_hz / ahrs_divider, else the firmware's default)")
     p.add_argument("--out", metavar="PARAMS.json", required=True, help="the parameter file to write")
@@ -54,8 +56,6 @@ class _NonFinite(float):
 
 
 def _read_json(path: str) -> dict:
-    from quetzal.cli import UsageError
-
     try:
         doc = json.loads(Path(path).read_text(encoding="utf-8"), parse_constant=_NonFinite)
     except OSError as exc:
@@ -91,7 +91,7 @@ def _scenario(path: str | None):
     if path is None:
         return None
     from quetzal import sim
-    from quetzal.cli import UsageError, _scenario_path
+    from quetzal.cli.sim import _scenario_path
 
     try:
         return sim.load_scenario(_scenario_path(path))
@@ -123,7 +123,6 @@ def _estimator_rate(args, sc) -> float:
 
 def run(args) -> int:
     from quetzal.calib import params
-    from quetzal.cli import UsageError, check_outputs
 
     check_outputs(args.out, force=args.force, prog=PROG)
     out = Path(args.out)

@@ -10,6 +10,9 @@ from __future__ import annotations
 import argparse
 import sys
 
+from quetzal.clitypes import Parser, finite
+from quetzal.errors import UsageError
+
 PROG = "quetzal xbee"
 
 
@@ -28,12 +31,11 @@ def _hex(top: int):
 
 def register(subparsers) -> None:
     """Adds the ``xbee`` command to ``subparsers`` (quetzal's top level)."""
-    from quetzal.cli import _Parser, _finite
     from quetzal.xbee.at import BAUD_CODES
 
     p = subparsers.add_parser("xbee", help="configure XBee radios for the ground link",
                               description="XBee radio tools (docs/ground-station.md, XBee set-up).")
-    sub = p.add_subparsers(dest="xbee", metavar="WHAT", required=True, parser_class=_Parser)
+    sub = p.add_subparsers(dest="xbee", metavar="WHAT", required=True, parser_class=Parser)
     s = sub.add_parser(
         "setup", help="set PAN id, own and peer address and baud rate through AT command mode",
         description="Enters AT command mode (guard time, +++, OK), sets ATID (PAN id), ATMY (own 16-bit "
@@ -49,16 +51,15 @@ def register(subparsers) -> None:
                    help="the radio's serial rate from now on (e.g. 57600)")
     s.add_argument("--port-baud", metavar="N", type=int, choices=sorted(BAUD_CODES), default=9600,
                    help="the rate the radio runs at now (default: %(default)s, the factory setting)")
-    s.add_argument("--guard-time", metavar="S", type=_finite("the guard time", 0.01, 10.0), default=1.1,
+    s.add_argument("--guard-time", metavar="S", type=finite("the guard time", 0.01, 10.0), default=1.1,
                    help="silence around +++, s; must exceed the radio's ATGT (default: %(default)s, ATGT is 1 s "
                         "from the factory)")
-    s.add_argument("--timeout", metavar="S", type=_finite("the timeout", 0.05, 10.0), default=1.0,
+    s.add_argument("--timeout", metavar="S", type=finite("the timeout", 0.05, 10.0), default=1.0,
                    help="wait for each answer (default: %(default)s s)")
     s.set_defaults(run=run)
 
 
 def run(args) -> int:
-    from quetzal.cli import UsageError
     from quetzal.xbee.at import XBeeError, XBeeSettings, configure, open_port
 
     try:

@@ -10,7 +10,11 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from quetzal.cli import _finite
+from quetzal.clitypes import finite
+from quetzal.errors import UsageError
+from quetzal.numerics import quiet_numerics, require_finite
+from quetzal.outputs import check_outputs, check_plot
+from quetzal.report import text_table, write_and_print
 
 PROG = "quetzal calibrate gyro"
 
@@ -35,11 +39,11 @@ def register(subparsers) -> None:
     p.add_argument("--sensor-id", metavar="ID", default="", help="sensor identifier stored in the JSON")
     p.add_argument("--raw-unit", choices=("auto", "counts", "deg/s"), default="auto",
                    help="unit of the CSV readings (default: auto, whole numbers are counts)")
-    p.add_argument("--tolerance", metavar="DEG_S", type=_finite("the tolerance", 1e-6, 1e3), default=0.2,
+    p.add_argument("--tolerance", metavar="DEG_S", type=finite("the tolerance", 1e-6, 1e3), default=0.2,
                    help="how constant the reference must stay on a plateau, deg/s (default: %(default)s)")
-    p.add_argument("--min-plateau", metavar="S", type=_finite("the plateau duration", 1e-6, 1e6), default=2.0,
+    p.add_argument("--min-plateau", metavar="S", type=finite("the plateau duration", 1e-6, 1e6), default=2.0,
                    help="shortest plateau, s (default: %(default)s)")
-    p.add_argument("--settle", metavar="S", type=_finite("the settling margin", 0.0, 1e6), default=0.5,
+    p.add_argument("--settle", metavar="S", type=finite("the settling margin", 0.0, 1e6), default=0.5,
                    help="samples dropped at each end of a plateau, s (default: %(default)s)")
     p.add_argument("--temp-degree", choices=("auto", "0", "1", "2", "3"), default="auto",
                    help="temperature polynomial of the bias, full model (default: auto, chosen on the rest plateaus)")
@@ -54,8 +58,6 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     from quetzal.calib import gyro, gyro_io
-    from quetzal.cli.common import (UsageError, check_outputs, check_plot, quiet_numerics, require_finite,
-                                    write_and_print)
 
     check_outputs(args.out, args.plot, force=args.force, prog=PROG)
     check_plot(args.plot, PROG)
@@ -86,8 +88,6 @@ def _figure(cal):
 
 def summary_text(cal, n_logs: int) -> str:
     """The plateau table, the parameters and the fit quality as aligned text."""
-    from quetzal.cli import text_table
-
     unit = cal.raw_unit
     out = [f"Quetzal gyro calibration: {cal.model} model, readings in {unit}, {int(cal.used.sum())} of "
            f"{len(cal.plateaus)} plateaus used, from {n_logs} log(s)", "", "Plateaus (mean over the kept samples)"]

@@ -9,16 +9,18 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from quetzal.clitypes import Parser
+from quetzal.errors import UsageError
+from quetzal.outputs import file_name, make_dir, planned_dir
+
 PROG = "quetzal log"
 
 
 def register(subparsers) -> None:
     """Adds the ``log`` command to ``subparsers`` (quetzal's top level)."""
-    from quetzal.cli import _Parser
-
     p = subparsers.add_parser("log", help="recorded ground-link sessions (.tlog)",
                               description="Tools for .tlog files (quetzal gcs --tlog, the UI's r key, QGC, MAVProxy).")
-    sub = p.add_subparsers(dest="log", metavar="WHAT", required=True, parser_class=_Parser)
+    sub = p.add_subparsers(dest="log", metavar="WHAT", required=True, parser_class=Parser)
     s = sub.add_parser("plot", help="plot attitude, ESC outputs, battery and link events of a .tlog",
                        description="Reads a .tlog with pymavlink and writes attitude.png (ATTITUDE), esc.png "
                                    "(SERVO_OUTPUT_RAW), battery.png (BATTERY_STATUS) and link.png (packets lost "
@@ -30,7 +32,6 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from quetzal.cli.common import UsageError, file_name, make_dir, planned_dir
     from quetzal.log.plot import FIGURES
     from quetzal.log.tlog import TlogError, read_tlog
 

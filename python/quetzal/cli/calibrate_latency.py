@@ -10,7 +10,11 @@ from __future__ import annotations
 import datetime
 from pathlib import Path
 
-from quetzal.cli import _finite
+from quetzal.clitypes import finite
+from quetzal.errors import UsageError
+from quetzal.numerics import quiet_numerics, require_finite
+from quetzal.outputs import check_outputs, check_plot
+from quetzal.report import jsonable, text_table, write_and_print
 
 PROG = "quetzal calibrate latency"
 FORMAT_VERSION = 1
@@ -34,9 +38,9 @@ def register(subparsers) -> None:
     p.add_argument("--plot", metavar="FILE.png", help="write the figure (residual against delay, the largest step)")
     p.add_argument("--force", action="store_true", help="overwrite --out and --plot if they exist")
     p.add_argument("--json", action="store_true", help="print the JSON document instead of the table")
-    p.add_argument("--max-delay", metavar="S", type=_finite("the delay search", 1e-4, 0.1), default=0.05,
+    p.add_argument("--max-delay", metavar="S", type=finite("the delay search", 1e-4, 0.1), default=0.05,
                    help="search the delay in [-S, S], s (default: %(default)s)")
-    p.add_argument("--tolerance", metavar="DEG_S", type=_finite("the tolerance", 1e-6, 1e3), default=0.5,
+    p.add_argument("--tolerance", metavar="DEG_S", type=finite("the tolerance", 1e-6, 1e3), default=0.5,
                    help="a rate step is a change of more than this in 50 ms, deg/s (default: %(default)s)")
     p.add_argument("--raw-unit", choices=("auto", "counts", "deg/s"), default="auto",
                    help="unit of the CSV readings (default: auto, whole numbers are counts)")
@@ -46,8 +50,6 @@ def register(subparsers) -> None:
 def run(args) -> int:
     from quetzal.calib import gyro_io, latency
     from quetzal.calib.gyro_plateaus import GyroCalibrationError
-    from quetzal.cli.common import (UsageError, check_outputs, check_plot, quiet_numerics, require_finite,
-                                    write_and_print)
 
     check_outputs(args.out, args.plot, force=args.force, prog=PROG)
     check_plot(args.plot, PROG)
@@ -68,8 +70,6 @@ def run(args) -> int:
 
 def latency_document(cal, *, settings: dict | None = None, date: str | None = None) -> dict:
     """The result as the JSON document of docs/calibration.md (NaN as null)."""
-    from quetzal.cli import jsonable
-
     logs = [{"source": lg.source, "axis": lg.axis, "reference_axis": lg.reference_axis,
              "sample_rate_hz": lg.sample_rate_hz, "delay_s": lg.delay_s, "delay_se_s": lg.delay_se_s,
              "delay_se_fit_s": lg.se_fit_s, "delay_se_spread_s": lg.se_spread_s, "scale": lg.scale,
@@ -90,8 +90,6 @@ def latency_document(cal, *, settings: dict | None = None, date: str | None = No
 
 def summary_text(cal) -> str:
     """The per-log table, the combined delay and the setting, as aligned text."""
-    from quetzal.cli import text_table
-
     ms = lambda v: f"{1e3 * v:.3f}" if v == v else "-"  # noqa: E731 - NaN prints as "-"
     out = [f"Quetzal gyro latency: reading = a * table_rate(t - d) + c, from {len(cal.logs)} log(s)", ""]
     out.append(text_table(
