@@ -37,7 +37,7 @@ static void check(const QzNode *node, const QzNodeOutputs *out, bool signing, si
         float m = esc->max_duty_pct[i] * 1e4f / esc->rate_hz;
         max_us = m > max_us ? m : max_us;
     }
-    const QzQuat q = out->vehicle.q;
+    const QzQuat q = out->vehicle.estimate.q;
     require(q.w == q.w && q.x == q.x && q.y == q.y && q.z == q.z);
     for (int i = 0; i < QZ_MOTOR_COUNT; i++) {
         float p = out->vehicle.esc.pulse_us[i];

@@ -106,6 +106,15 @@ QzStatus qz_esc_output_at(const QzEscSettings *s, bool armed, const float thrott
                           float loop_rate_hz, uint32_t timer_clock_hz, uint32_t max_period_counts,
                           QzEscOutput *out)
 {
+    _Static_assert(QZ_MOTOR_COUNT == 4, "one run flag per motor below");
+    const bool run[QZ_MOTOR_COUNT] = {armed, armed, armed, armed};
+    return qz_esc_output_motors(s, run, throttle, loop_rate_hz, timer_clock_hz, max_period_counts, out);
+}
+
+QzStatus qz_esc_output_motors(const QzEscSettings *s, const bool run[QZ_MOTOR_COUNT],
+                              const float throttle[QZ_MOTOR_COUNT], float loop_rate_hz,
+                              uint32_t timer_clock_hz, uint32_t max_period_counts, QzEscOutput *out)
+{
     float frame = qz_esc_frame_rate_hz(s, loop_rate_hz);
     if (check_common(s) != QZ_OK || !(frame > 0.0f) || check_frame(s, frame) != QZ_OK ||
         timer_clock_hz == 0) {
@@ -127,7 +136,7 @@ QzStatus qz_esc_output_at(const QzEscSettings *s, bool armed, const float thrott
     out->frame_rate_hz = frame;
     for (int i = 0; i < QZ_MOTOR_COUNT; i++) {
         float duty = s->stop_duty_pct;
-        if (armed && isfinite(throttle[i])) {
+        if (run[i] && isfinite(throttle[i])) {
             /* Clamped to [0, 1]; finite, so plain compares are fminf and fmaxf. */
             float t = throttle[i] > 0.0f ? throttle[i] : 0.0f;
             t = t < 1.0f ? t : 1.0f;

@@ -111,7 +111,7 @@ static void safe_outputs(QzNode *node, QzNodeOutputs *out)
     const QzVehicleSettings *s = &node->vehicle.settings;
     qz_esc_output_at(&s->esc, false, idle, s->imu_rate_hz, s->timer_clock_hz, s->timer_max_counts,
                      &out->vehicle.esc);
-    out->vehicle.q = (QzQuat){1.0f, 0.0f, 0.0f, 0.0f};
+    out->vehicle.estimate.q = (QzQuat){1.0f, 0.0f, 0.0f, 0.0f};
 }
 
 /* Every message of this tick's stream bytes, then of each datagram, handled in arrival order. */
@@ -201,11 +201,11 @@ QzStatus qz_node_step(QzNode *node, const QzNodeInputs *in, QzNodeOutputs *out)
     node->last_flags = out->vehicle.flags;
 
     out->link_ok = vin.link_ok;
-    out->failsafe = out->vehicle.supervisor.failsafe >= 0;
+    out->failsafe = out->vehicle.decision.supervisor.failsafe >= 0;
     out->params_changed = l->params_changed;
     out->custom_mode = node->calibrate_gyro_pending ? QZ_MODE_CALIBRATING
-                       : out->vehicle.supervisor.state == QZ_SUP_MOTOR_TEST ? QZ_MODE_MOTOR_TEST
-                                                         : (uint32_t)out->vehicle.mode;
+                       : out->vehicle.decision.supervisor.state == QZ_SUP_MOTOR_TEST ? QZ_MODE_MOTOR_TEST
+                                                         : (uint32_t)out->vehicle.control.mode;
     QzTx tx = {in->tx, in->tx_capacity, 0u};
     qz_node_transmit(node, in, out, &tx);
     out->tx_len = tx.len;

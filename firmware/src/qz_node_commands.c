@@ -127,7 +127,7 @@ static void level(QzNode *n, const QzCommand *c)
 {
     float off[2];
     const char *no = NULL;
-    if (n->vehicle.armed || n->arm_request || n->vehicle.supervisor.state == QZ_SUP_MOTOR_TEST) {
+    if (n->vehicle.armed || n->arm_request || n->vehicle.safety.supervisor.state == QZ_SUP_MOTOR_TEST) {
         no = "Level calibration refused: armed or motor test";
     } else if (n->calibrate_gyro_pending) {
         no = "Level calibration refused: gyro calibration on";
@@ -179,7 +179,7 @@ static void calibration(QzNode *n, const QzCommand *c, uint64_t time_us)
         ack(n, c, MAV_RESULT_ACCEPTED);
     } else if (c->param[0] != 1.0f) {
         ack(n, c, MAV_RESULT_DENIED);
-    } else if (n->vehicle.armed || n->arm_request || n->vehicle.supervisor.state == QZ_SUP_MOTOR_TEST) {
+    } else if (n->vehicle.armed || n->arm_request || n->vehicle.safety.supervisor.state == QZ_SUP_MOTOR_TEST) {
         ack(n, c, MAV_RESULT_TEMPORARILY_REJECTED);
         say(n, MAV_SEVERITY_WARNING, "Gyro calibration refused: armed or motor test");
     } else if (n->calibrate_gyro_pending) {

@@ -95,11 +95,11 @@ static void store_bias(QzNode *n, const QzGyroCalibration *g)
 static void calibration_tick(QzNode *n, uint64_t time_us, const QzVehicleOutputs *vo)
 {
     QzGyroCalibration *g = &n->gyro_cal;
-    bool moving = vo->gyro.saturated != 0u || vo->acc.saturated != 0u;
+    bool moving = vo->imu.gyro.saturated != 0u || vo->imu.acc.saturated != 0u;
     if (!moving) {
-        const float rate[3] = {vo->gyro.rate.x, vo->gyro.rate.y, vo->gyro.rate.z};
-        const float acc[3] = {vo->acc.rate.x, vo->acc.rate.y, vo->acc.rate.z};
-        const float reading[3] = {vo->gyro.reading.x, vo->gyro.reading.y, vo->gyro.reading.z};
+        const float rate[3] = {vo->imu.gyro.rate.x, vo->imu.gyro.rate.y, vo->imu.gyro.rate.z};
+        const float acc[3] = {vo->imu.acc.rate.x, vo->imu.acc.rate.y, vo->imu.acc.rate.z};
+        const float reading[3] = {vo->imu.gyro.reading.x, vo->imu.gyro.reading.y, vo->imu.gyro.reading.z};
         for (int i = 0; i < 3; i++) {
             add(&g->rate_ref[i], &g->rate_sum[i], &g->rate_sq[i], rate[i], g->samples == 0u);
             add(&g->acc_ref[i], &g->acc_sum[i], &g->acc_sq[i], acc[i], g->samples == 0u);
@@ -152,7 +152,7 @@ static void report_supervisor(QzNode *n, const QzSupervisorOutputs *so)
 
 void qz_node_after_step(QzNode *n, uint64_t time_us, QzVehicleOutputs *vo)
 {
-    report_supervisor(n, &vo->supervisor);
+    report_supervisor(n, &vo->decision.supervisor);
     if (!vo->armed) {
         n->arm_request = false; /* refused, disarmed or failsafe: a new arm needs a new request */
     }
@@ -171,7 +171,7 @@ void qz_node_after_step(QzNode *n, uint64_t time_us, QzVehicleOutputs *vo)
             QzText t;
             qz_text_init(&t);
             qz_text_str(&t, "Arm refused: ");
-            qz_text_str(&t, vo->supervisor.refused_check >= 0 ? qz_arm_check_name(vo->supervisor.refused_check)
+            qz_text_str(&t, vo->decision.supervisor.refused_check >= 0 ? qz_arm_check_name(vo->decision.supervisor.refused_check)
                                                               : "not allowed now");
             qz_link_text(qz_node_link(n), MAV_SEVERITY_WARNING, t.s);
         }

@@ -47,9 +47,9 @@ static void sys_status(QzTxContext *c)
     uint32_t present = MAV_SYS_STATUS_SENSOR_3D_GYRO | MAV_SYS_STATUS_SENSOR_3D_ACCEL |
                        MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS | MAV_SYS_STATUS_AHRS;
     uint32_t health = MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS;
-    health |= vo->gyro.saturated == 0u ? MAV_SYS_STATUS_SENSOR_3D_GYRO : 0u;
-    health |= vo->acc.saturated == 0u ? MAV_SYS_STATUS_SENSOR_3D_ACCEL : 0u;
-    health |= vo->attitude_converged ? MAV_SYS_STATUS_AHRS : 0u;
+    health |= vo->imu.gyro.saturated == 0u ? MAV_SYS_STATUS_SENSOR_3D_GYRO : 0u;
+    health |= vo->imu.acc.saturated == 0u ? MAV_SYS_STATUS_SENSOR_3D_ACCEL : 0u;
+    health |= vo->estimate.converged ? MAV_SYS_STATUS_AHRS : 0u;
     uint16_t mv = millivolts(c->in->battery_v);
     if (mv != UINT16_MAX) {
         present |= MAV_SYS_STATUS_SENSOR_BATTERY;
@@ -64,13 +64,13 @@ static void sys_status(QzTxContext *c)
 
 static QzVec3 body_rate(const QzVehicleOutputs *vo)
 {
-    return (QzVec3){vo->gyro.rate.x - vo->gyro_bias.x, vo->gyro.rate.y - vo->gyro_bias.y,
-                    vo->gyro.rate.z - vo->gyro_bias.z};
+    return (QzVec3){vo->imu.gyro.rate.x - vo->estimate.gyro_bias.x, vo->imu.gyro.rate.y - vo->estimate.gyro_bias.y,
+                    vo->imu.gyro.rate.z - vo->estimate.gyro_bias.z};
 }
 
 static void attitude(QzTxContext *c)
 {
-    QzEuler e = qz_quat_to_euler(c->out->vehicle.q);
+    QzEuler e = qz_quat_to_euler(c->out->vehicle.estimate.q);
     QzVec3 w = body_rate(&c->out->vehicle);
     mavlink_msg_attitude_pack_status(c->l->system_id, QZ_COMPONENT_ID, &c->l->tx_status, &c->l->tx_msg,
                                      boot_ms(c), e.phi, e.theta, e.psi, w.x, w.y, w.z);
@@ -78,7 +78,7 @@ static void attitude(QzTxContext *c)
 
 static void attitude_quaternion(QzTxContext *c)
 {
-    QzQuat q = c->out->vehicle.q;
+    QzQuat q = c->out->vehicle.estimate.q;
     QzVec3 w = body_rate(&c->out->vehicle);
     const float no_offset[4] = {0.0f, 0.0f, 0.0f, 0.0f};
     mavlink_msg_attitude_quaternion_pack_status(c->l->system_id, QZ_COMPONENT_ID, &c->l->tx_status,
@@ -91,9 +91,9 @@ static void scaled_imu(QzTxContext *c)
     const QzVehicleOutputs *vo = &c->out->vehicle;
     const float mg = 1000.0f / 9.80665f; /* specific force, FRD: about -1000 mG on z at rest */
     mavlink_msg_scaled_imu_pack_status(c->l->system_id, QZ_COMPONENT_ID, &c->l->tx_status, &c->l->tx_msg,
-                                       boot_ms(c), i16(vo->acc.rate.x * mg), i16(vo->acc.rate.y * mg),
-                                       i16(vo->acc.rate.z * mg), i16(vo->gyro.rate.x * 1000.0f),
-                                       i16(vo->gyro.rate.y * 1000.0f), i16(vo->gyro.rate.z * 1000.0f), 0, 0,
+                                       boot_ms(c), i16(vo->imu.acc.rate.x * mg), i16(vo->imu.acc.rate.y * mg),
+                                       i16(vo->imu.acc.rate.z * mg), i16(vo->imu.gyro.rate.x * 1000.0f),
+                                       i16(vo->imu.gyro.rate.y * 1000.0f), i16(vo->imu.gyro.rate.z * 1000.0f), 0, 0,
                                        0, 0);
 }
 

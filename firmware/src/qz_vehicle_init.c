@@ -29,58 +29,36 @@ QzVehicleSettings qz_vehicle_default_settings(void)
 
 QzStatus qz_vehicle_init(QzVehicle *v, const QzVehicleSettings *s)
 {
-    QzMixer mixer;
-    QzPaperAttitude attitude;
-    QzAhrs ahrs;
-    QzControl control;
-    QzSupervisor supervisor;
+    QzEstimatorState estimator;
+    QzSafety safety;
+    QzFlight flight;
+    QzMotors motors;
     QzEscOutput probe;
     float idle[QZ_MOTOR_COUNT] = {0.0f, 0.0f, 0.0f, 0.0f};
-    QzEuler level = {0.0f, 0.0f, 0.0f};
     QzMat3 level_rot;
-    /* Validate every module before touching *v, so a bad set leaves the old vehicle intact. */
+    /* Validate every stage before touching *v, so a bad set leaves the old vehicle intact. */
     if (!(s->imu_rate_hz >= 1.0f && s->imu_rate_hz <= 100000.0f) ||
         s->ahrs_divider < 1u || s->ahrs_divider > 16u || s->control_divider < 1u || s->control_divider > 16u ||
         (s->estimator != QZ_ESTIMATOR_QUETZAL && s->estimator != QZ_ESTIMATOR_PAPER) ||
         qz_gyro_check_settings(&s->gyro) != QZ_OK || qz_gyro_check_settings(&s->acc) != QZ_OK ||
-        qz_ahrs_init(&ahrs, &s->ahrs, (float)s->ahrs_divider / s->imu_rate_hz) != QZ_OK ||
-        qz_mixer_init(&mixer, &s->mixer) != QZ_OK ||
-        qz_paper_attitude_init(&attitude, &s->attitude, level) != QZ_OK ||
+        qz_estimate_init(&estimator, s) != QZ_OK ||
+        qz_motors_init(&motors, &s->mixer) != QZ_OK ||
         qz_esc_output_at(&s->esc, false, idle, s->imu_rate_hz, s->timer_clock_hz, s->timer_max_counts,
                          &probe) != QZ_OK ||
-        qz_supervisor_init(&supervisor, &s->supervisor) != QZ_OK ||
+        qz_safety_init(&safety, &s->supervisor) != QZ_OK ||
         !(s->battery_ref_v >= 0.0f && s->battery_ref_v <= 100.0f) ||
-        qz_control_check_settings(&s->control) != QZ_OK ||
+        qz_flight_init(&flight, s) != QZ_OK ||
         qz_vehicle_level_rotation(s->level_rad, &level_rot) != QZ_OK) {
         return QZ_ERR_ARG;
     }
-    /* The controller's filters need their update rate well above their cut-off: at the paper's
-     * 10 Hz only OPEN_LOOP flies, and a closed-loop mode request is refused (reported each tick). */
-    v->control_available =
-        qz_control_init(&control, &s->control, (float)s->control_divider / s->imu_rate_hz) == QZ_OK;
-    v->control = control;
-    v->mixer_saturation = 0u;
-    v->ahrs_phase = 0u;
-    v->control_phase = 0u;
-    v->gyro_sum = v->acc_sum = (QzVec3){0.0f, 0.0f, 0.0f};
-    v->gyro_n = v->acc_n = 0u;
-    v->held_rate_sp = v->held_torque_nm = (QzVec3){0.0f, 0.0f, 0.0f};
     v->settings = *s;
-    v->mixer = mixer;
-    v->attitude = attitude;
-    v->ahrs = ahrs;
-    v->supervisor = supervisor;
-    v->arm_input = false;
-    v->rest_calibrated = false;
-    for (int i = 0; i < 3; i++) {
-        v->last_gyro_counts[i] = 0u;
-    }
-    v->gyro_same_s = 0.0f;
-    v->gyro_same_n = 0u;
-    v->last_time_us = 0u;
-    v->has_time = false;
+    v->level.on = s->level_rad[0] != 0.0f || s->level_rad[1] != 0.0f;
+    v->level.rot = level_rot;
+    v->estimator = estimator;
+    v->safety = safety;
+    v->flight = flight;
+    v->motors = motors;
+    v->mixer_saturation = 0u;
     v->armed = false;
-    v->level_on = s->level_rad[0] != 0.0f || s->level_rad[1] != 0.0f;
-    v->level_rot = level_rot;
     return QZ_OK;
 }

@@ -38,15 +38,16 @@ QzStatus qz_vehicle_level_offsets(const QzVehicle *v, float out_rad[2])
      * integrator has no vertical at all. Still for 3 tau_acc, not just at rest: the low-pass carries
      * the linear accelerations of a vehicle being set down for a few time constants (a 0.75 m slide
      * still tilts it by 0.16 deg 4 s later, by 0.03 deg after 3 tau_acc: test_vehicle_level.c). */
-    if (v->armed || v->settings.estimator != QZ_ESTIMATOR_QUETZAL || !qz_ahrs_converged(&v->ahrs) ||
-        !qz_ahrs_at_rest(&v->ahrs) || qz_ahrs_still_s(&v->ahrs) < 3.0f * v->ahrs.settings.tau_acc_s) {
+    const QzAhrs *ahrs = &v->estimator.ahrs;
+    if (v->armed || v->settings.estimator != QZ_ESTIMATOR_QUETZAL || !qz_ahrs_converged(ahrs) ||
+        !qz_ahrs_at_rest(ahrs) || qz_ahrs_still_s(ahrs) < 3.0f * ahrs->settings.tau_acc_s) {
         return QZ_ERR_ARG;
     }
     /* The estimate is of the airframe as the current level defines it; the board's own attitude is
      * that composed with the board's rotation (world <- airframe <- board). Its roll and pitch are
      * the new level: with them the airframe is the board turned back about its own heading. */
     QzQuat board = board_quat(v->settings.level_rad[0], v->settings.level_rad[1]);
-    QzEuler e = qz_quat_to_euler(qz_quat_mul(qz_ahrs_quat(&v->ahrs), board));
+    QzEuler e = qz_quat_to_euler(qz_quat_mul(qz_ahrs_quat(ahrs), board));
     if (!level_angle_ok(e.phi) || !level_angle_ok(e.theta)) {
         return QZ_ERR_ARG;
     }

@@ -69,8 +69,8 @@ static void gyro_calibration_at_rest_makes_the_rest_rate_zero(void)
     QZ_CHECK_NEAR(b.node.params.value[qz_params_find("CAL_GYRO_B0")], reading_dps(b.gyro_counts[0]), 1e-3);
     QZ_CHECK_NEAR(b.node.params.value[qz_params_find("CAL_GYRO_B2")], reading_dps(b.gyro_counts[2]), 1e-3);
     bench_run_linked(&b, 1);
-    QZ_CHECK_NEAR(b.out.vehicle.gyro.rate.x, 0.0, 1e-5);
-    QZ_CHECK_NEAR(b.out.vehicle.gyro.rate.z, 0.0, 1e-5);
+    QZ_CHECK_NEAR(b.out.vehicle.imu.gyro.rate.x, 0.0, 1e-5);
+    QZ_CHECK_NEAR(b.out.vehicle.imu.gyro.rate.z, 0.0, 1e-5);
 }
 
 static void gyro_calibration_retries_while_moving_then_fails(void)
@@ -222,7 +222,7 @@ static void level_calibration_stores_the_board_tilt(void)
     QZ_CHECK(b.node.vehicle.settings.level_rad[0] == b.node.params.value[roll]);
     QZ_CHECK(b.node.vehicle.settings.level_rad[1] == b.node.params.value[pitch]);
     bench_run_linked(&b, 600); /* the vehicle restarted in the new frame: settled again, level */
-    QzEuler e = qz_quat_to_euler(b.out.vehicle.q);
+    QzEuler e = qz_quat_to_euler(b.out.vehicle.estimate.q);
     QZ_CHECK_NEAR((double)e.phi, 0.0, 1e-3);
     QZ_CHECK_NEAR((double)e.theta, 0.0, 1e-3);
 }

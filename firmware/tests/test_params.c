@@ -99,7 +99,7 @@ static void default_set_flies_exactly_as_the_default_vehicle(void)
         QzVehicleOutputs oa, ob;
         qz_step(&a, &in, &oa);
         qz_step(&b, &in, &ob);
-        QZ_CHECK(memcmp(&oa.q, &ob.q, sizeof oa.q) == 0);
+        QZ_CHECK(memcmp(&oa.estimate.q, &ob.estimate.q, sizeof oa.estimate.q) == 0);
         QZ_CHECK(memcmp(oa.esc.pulse_us, ob.esc.pulse_us, sizeof oa.esc.pulse_us) == 0);
         QZ_CHECK(oa.armed == ob.armed && oa.flags == ob.flags);
     }

@@ -45,8 +45,8 @@ static void arming_waits_for_the_estimator(void)
     in.arm = true;
     qz_step(&v, &in, &out);
     QZ_CHECK(!out.armed && (out.flags & QZ_VEHICLE_ARM_REFUSED));
-    QZ_CHECK(out.supervisor.refused_check == QZ_CHECK_GYRO_CALIBRATED ||
-             out.supervisor.refused_check == QZ_CHECK_ESTIMATOR);
+    QZ_CHECK(out.decision.supervisor.refused_check == QZ_CHECK_GYRO_CALIBRATED ||
+             out.decision.supervisor.refused_check == QZ_CHECK_ESTIMATOR);
 }
 
 static void arming_needs_low_throttle_and_speed_command_reaches_all_motors(void)
@@ -59,7 +59,7 @@ static void arming_needs_low_throttle_and_speed_command_reaches_all_motors(void)
     in.throttle = 0.5f;
     qz_step(&v, &in, &out);
     QZ_CHECK(!out.armed && (out.flags & QZ_VEHICLE_ARM_REFUSED));
-    QZ_CHECK(out.supervisor.refused_check == QZ_CHECK_THROTTLE_LOW);
+    QZ_CHECK(out.decision.supervisor.refused_check == QZ_CHECK_THROTTLE_LOW);
     in.time_us += 100000u;
     in.arm = false; /* a refused request is asked again: off, then on */
     in.throttle = 0.0f;
@@ -74,7 +74,7 @@ static void arming_needs_low_throttle_and_speed_command_reaches_all_motors(void)
     const float min[4] = {5.4f, 5.4f, 5.5f, 6.0f};
     for (int i = 0; i < 4; i++) {
         /* Open loop: the same throttle to every motor, mapped into its own Table-2 range. */
-        QZ_CHECK_NEAR(out.motor_throttle[i], 0.5, 1e-5);
+        QZ_CHECK_NEAR(out.motors.throttle[i], 0.5, 1e-5);
         QZ_CHECK_NEAR(out.esc.duty_pct[i], min[i] + 0.5f * (7.6f - min[i]), 1e-4);
     }
     in.time_us += 100000u;
@@ -103,10 +103,10 @@ static void default_estimator_finds_the_tilt_from_the_accelerometer_counts(void)
         in.time_us = 100000u * (uint64_t)k;
         qz_step(&v, &in, &out);
     }
-    QZ_CHECK_NEAR(out.gyro_bias.x * 57.29578f, ((float)counts(0.0f) * 3.3f / 1023.0f - 1.35f) / 0.002f, 0.05);
-    QZ_CHECK_NEAR(qz_quat_to_euler(out.q).theta * 57.29578f, 20.0, 0.6);
-    QZ_CHECK_NEAR(qz_quat_to_euler(out.q).phi * 57.29578f, 0.0, 0.6);
-    QZ_CHECK(out.at_rest);
+    QZ_CHECK_NEAR(out.estimate.gyro_bias.x * 57.29578f, ((float)counts(0.0f) * 3.3f / 1023.0f - 1.35f) / 0.002f, 0.05);
+    QZ_CHECK_NEAR(qz_quat_to_euler(out.estimate.q).theta * 57.29578f, 20.0, 0.6);
+    QZ_CHECK_NEAR(qz_quat_to_euler(out.estimate.q).phi * 57.29578f, 0.0, 0.6);
+    QZ_CHECK(out.estimate.at_rest);
     QZ_CHECK(!(out.flags & QZ_VEHICLE_SAMPLE_REJECTED));
     /* A railed accelerometer is flagged and left out. */
     in.time_us += 100000u;
@@ -114,7 +114,7 @@ static void default_estimator_finds_the_tilt_from_the_accelerometer_counts(void)
     qz_step(&v, &in, &out);
     QZ_CHECK(out.flags & QZ_VEHICLE_ACC_SATURATED);
     QZ_CHECK(out.flags & QZ_VEHICLE_SAMPLE_REJECTED);
-    QZ_CHECK_NEAR(qz_quat_to_euler(out.q).theta * 57.29578f, 20.0, 0.6);
+    QZ_CHECK_NEAR(qz_quat_to_euler(out.estimate.q).theta * 57.29578f, 20.0, 0.6);
 }
 
 static void a_rolling_table_is_integrated_from_adc_counts(void)
@@ -136,10 +136,10 @@ static void a_rolling_table_is_integrated_from_adc_counts(void)
     QzVec3 w = qz_vec3_scale(qz_vec3(reading_dps(in.gyro_counts[0]), reading_dps(in.gyro_counts[1]),
                                      reading_dps(in.gyro_counts[2])), 0.0174532925f);
     QzQuat exact = qz_quat_from_rotvec(qz_vec3_scale(w, 5.0f));
-    QzQuat e = qz_quat_mul(qz_quat_conj(out.q), exact);
+    QzQuat e = qz_quat_mul(qz_quat_conj(out.estimate.q), exact);
     float err = 2.0f * atan2f(sqrtf(e.x * e.x + e.y * e.y + e.z * e.z), fabsf(e.w));
     QZ_CHECK(err < 1e-4f);
-    QZ_CHECK_NEAR(qz_quat_to_euler(out.q).phi * 57.29578f, 100.8, 0.5);
+    QZ_CHECK_NEAR(qz_quat_to_euler(out.estimate.q).phi * 57.29578f, 100.8, 0.5);
     QZ_CHECK(out.flags == 0); /* 5 s of unchanged counts at 10 Hz is not yet a frozen gyro */
 }
 
@@ -198,8 +198,8 @@ static void kill_and_failsafes_stop_the_motors_in_the_same_tick(void)
             ticks++;
         } while (out.armed && ticks < 40);
         QZ_CHECK(!out.armed);
-        QZ_CHECK(cause == 0 ? (out.supervisor.events & QZ_SUP_EVENT_KILLED) != 0u
-                            : (out.supervisor.events & QZ_SUP_EVENT_FAILSAFE) != 0u);
+        QZ_CHECK(cause == 0 ? (out.decision.supervisor.events & QZ_SUP_EVENT_KILLED) != 0u
+                            : (out.decision.supervisor.events & QZ_SUP_EVENT_FAILSAFE) != 0u);
         QZ_CHECK(cause != 2 || (ticks >= 20 && ticks <= 21));
         for (int i = 0; i < 4; i++) {
             QZ_CHECK_NEAR(out.esc.duty_pct[i], 5.0, 1e-6); /* the stop pulse, this tick */
@@ -235,7 +235,7 @@ static void motor_test_drives_one_motor_while_disarmed(void)
     in.motor_test_throttle = 0.9f; /* capped at MOT_TEST_MAX_THR, 0.2 */
     in.motor_test_s = 1.0f;
     qz_step(&v, &in, &out);
-    QZ_CHECK(!out.armed && out.supervisor.state == QZ_SUP_MOTOR_TEST);
+    QZ_CHECK(!out.armed && out.decision.supervisor.state == QZ_SUP_MOTOR_TEST);
     QZ_CHECK_NEAR(out.esc.duty_pct[2], 5.5 + 0.2 * (7.6 - 5.5), 1e-4); /* motor 3's Table-2 range */
     QZ_CHECK_NEAR(out.esc.duty_pct[0], 5.0, 1e-6);
     in.motor_test = false;
@@ -243,7 +243,7 @@ static void motor_test_drives_one_motor_while_disarmed(void)
         in.time_us += 100000u;
         qz_step(&v, &in, &out);
     }
-    QZ_CHECK(out.supervisor.state == QZ_SUP_DISARMED);
+    QZ_CHECK(out.decision.supervisor.state == QZ_SUP_DISARMED);
     QZ_CHECK_NEAR(out.esc.duty_pct[2], 5.0, 1e-6);
 }
 

@@ -63,7 +63,7 @@ static void offsets_are_the_board_tilt_and_leave_the_estimate_level(void)
     QzVehicleInputs in = tilted();
     QzVehicleOutputs out;
     settle(&v, &in, &out);
-    QZ_CHECK(out.attitude_converged && out.at_rest);
+    QZ_CHECK(out.estimate.converged && out.estimate.at_rest);
     float off[2] = {NAN, NAN};
     QZ_CHECK(qz_vehicle_level_offsets(&v, off) == QZ_OK);
     /* Within the quantisation: a gradient bound on atan2 with every axis off by half a count,
@@ -85,12 +85,12 @@ static void offsets_are_the_board_tilt_and_leave_the_estimate_level(void)
     QZ_CHECK(qz_vehicle_init(&v, &s) == QZ_OK);
     in.time_us = 0u;
     settle(&v, &in, &out);
-    QzEuler e = qz_quat_to_euler(out.q);
+    QzEuler e = qz_quat_to_euler(out.estimate.q);
     QZ_CHECK_NEAR((double)e.phi, 0.0, 4e-4);
     QZ_CHECK_NEAR((double)e.theta, 0.0, 4e-4);
     /* The rotated specific force points straight up the airframe's z: the composition is exact. */
-    QZ_CHECK_NEAR((double)atan2f(out.acc.rate.y, -out.acc.rate.z), 0.0, 1e-5);
-    QZ_CHECK_NEAR((double)atan2f(out.acc.rate.x, -out.acc.rate.z), 0.0, 1e-5);
+    QZ_CHECK_NEAR((double)atan2f(out.imu.acc.rate.y, -out.imu.acc.rate.z), 0.0, 1e-5);
+    QZ_CHECK_NEAR((double)atan2f(out.imu.acc.rate.x, -out.imu.acc.rate.z), 0.0, 1e-5);
     /* A second calibration of the levelled board finds the same level, not twice it. */
     float again[2];
     QZ_CHECK(qz_vehicle_level_offsets(&v, again) == QZ_OK);
@@ -119,14 +119,14 @@ static void settings_out_of_range_are_refused(void)
     QzVehicle v;
     s.level_rad[0] = QZ_LEVEL_MAX_RAD;
     s.level_rad[1] = -QZ_LEVEL_MAX_RAD;
-    QZ_CHECK(qz_vehicle_init(&v, &s) == QZ_OK && v.level_on);
+    QZ_CHECK(qz_vehicle_init(&v, &s) == QZ_OK && v.level.on);
     s.level_rad[0] = 0.36f;
     QZ_CHECK(qz_vehicle_init(&v, &s) == QZ_ERR_ARG);
     s.level_rad[0] = 0.0f;
     s.level_rad[1] = NAN;
     QZ_CHECK(qz_vehicle_init(&v, &s) == QZ_ERR_ARG);
     s = paper_rate();
-    QZ_CHECK(qz_vehicle_init(&v, &s) == QZ_OK && !v.level_on);
+    QZ_CHECK(qz_vehicle_init(&v, &s) == QZ_OK && !v.level.on);
 }
 
 static void refused_unless_settled_at_rest_with_the_estimator(void)
@@ -155,7 +155,7 @@ static void refused_unless_settled_at_rest_with_the_estimator(void)
     }
     QZ_CHECK(qz_vehicle_init(&v, &s) == QZ_OK);
     settle(&v, &in, &out);
-    QZ_CHECK(out.at_rest && qz_vehicle_level_offsets(&v, off) == QZ_ERR_ARG);
+    QZ_CHECK(out.estimate.at_rest && qz_vehicle_level_offsets(&v, off) == QZ_ERR_ARG);
     /* The paper's gyro-only integrator has no vertical to level. */
     s.estimator = QZ_ESTIMATOR_PAPER;
     QZ_CHECK(qz_vehicle_init(&v, &s) == QZ_OK);
@@ -191,11 +191,11 @@ static void waits_three_time_constants_after_being_moved(void)
     double still = 0.0, peak = 0.0;
     bool refused_at_rest = false;
     while (qz_vehicle_level_offsets(&v, off) != QZ_OK && still < 30.0) {
-        refused_at_rest |= out.at_rest;
+        refused_at_rest |= out.estimate.at_rest;
         qz_step(&v, &in, &out);
         in.time_us += 100000u;
         still += 0.1;
-        peak = fmax(peak, fabs((double)qz_quat_to_euler(out.q).theta - theta_q));
+        peak = fmax(peak, fabs((double)qz_quat_to_euler(out.estimate.q).theta - theta_q));
     }
     double err = fabs((double)off[1] - theta_q);
     printf("  level after %.1f s still: %.4f deg off (%.3f deg at worst while waiting)\n", still, err / DEG, peak / DEG);

@@ -44,15 +44,15 @@ static void an_8_khz_loop_with_the_estimator_at_1_khz_estimates_as_a_1_khz_loop(
             qz_step(&b, &in, &ob);
         }
         QZ_CHECK(!(ob.flags & (QZ_VEHICLE_TIME_REJECTED | QZ_VEHICLE_SAMPLE_REJECTED)));
-        const float d[4] = {oa.q.w - ob.q.w, oa.q.x - ob.q.x, oa.q.y - ob.q.y, oa.q.z - ob.q.z};
+        const float d[4] = {oa.estimate.q.w - ob.estimate.q.w, oa.estimate.q.x - ob.estimate.q.x, oa.estimate.q.y - ob.estimate.q.y, oa.estimate.q.z - ob.estimate.q.z};
         for (int i = 0; i < 4; i++) {
             worst = fmax(worst, fabs((double)d[i]));
         }
     }
     printf("  worst quaternion difference over 3 s: %.2g\n", worst);
     QZ_CHECK(worst < 2e-5);
-    QZ_CHECK_NEAR(oa.gyro_bias.x, ob.gyro_bias.x, 1e-6);
-    QZ_CHECK(oa.attitude_converged == ob.attitude_converged);
+    QZ_CHECK_NEAR(oa.estimate.gyro_bias.x, ob.estimate.gyro_bias.x, 1e-6);
+    QZ_CHECK(oa.estimate.converged == ob.estimate.converged);
 }
 
 static void a_railed_sample_is_left_out_of_its_window(void)
@@ -67,14 +67,14 @@ static void a_railed_sample_is_left_out_of_its_window(void)
     }
     QZ_CHECK(!(out.flags & QZ_VEHICLE_SAMPLE_REJECTED)); /* the other three made the window */
     /* level to the accelerometer's quantisation (0.105 m/s^2 a count: 0.6 deg) */
-    QZ_CHECK(isfinite(out.q.w) && fabsf(qz_quat_to_euler(out.q).phi) < 0.01f);
+    QZ_CHECK(isfinite(out.estimate.q.w) && fabsf(qz_quat_to_euler(out.estimate.q).phi) < 0.01f);
     for (int j = 0; j < 4; j++) { /* the next: all railed, so the update is rejected */
         in.gyro_counts[1] = 1023u;
         qz_step(&v, &in, &out);
         in.time_us += 250u;
     }
     QZ_CHECK(out.flags & QZ_VEHICLE_SAMPLE_REJECTED);
-    QZ_CHECK(isfinite(out.q.w) && isfinite(out.q.x) && isfinite(out.q.y) && isfinite(out.q.z));
+    QZ_CHECK(isfinite(out.estimate.q.w) && isfinite(out.estimate.q.x) && isfinite(out.estimate.q.y) && isfinite(out.estimate.q.z));
 }
 
 static void the_controller_holds_its_torque_between_updates_and_the_throttle_does_not_wait(void)
@@ -92,20 +92,20 @@ static void the_controller_holds_its_torque_between_updates_and_the_throttle_doe
     qz_step(&v, &in, &out); /* armed, and the controller's first update */
     QZ_CHECK(out.armed);
     in.throttle = 0.5f;
-    QzVec3 last = out.torque_nm;
+    QzVec3 last = out.control.torque_nm;
     int changes = 0, changes_off_update = 0;
     for (int k = 0; k < 40; k++) {
         in.time_us += 1000u;
         in.gyro_counts[0] = counts(30.0f * (float)(k % 5)); /* a rolling board: the rate error moves */
         in.throttle = k == 10 ? 0.6f : in.throttle;        /* on a tick between updates */
         qz_step(&v, &in, &out);
-        QZ_CHECK(out.mode == QZ_FLIGHT_STABILIZED);
-        const bool changed = out.torque_nm.x != last.x || out.torque_nm.y != last.y || out.torque_nm.z != last.z;
+        QZ_CHECK(out.control.mode == QZ_FLIGHT_STABILIZED);
+        const bool changed = out.control.torque_nm.x != last.x || out.control.torque_nm.y != last.y || out.control.torque_nm.z != last.z;
         changes += changed;
         changes_off_update += changed && (k + 1) % 4 != 0; /* updates: the arming tick, then every 4th */
-        last = out.torque_nm;
+        last = out.control.torque_nm;
         if (k == 10) {
-            QZ_CHECK(out.motor_throttle[0] > 0.55f); /* the new throttle at once */
+            QZ_CHECK(out.motors.throttle[0] > 0.55f); /* the new throttle at once */
         }
     }
     QZ_CHECK(changes >= 8 && changes_off_update == 0);

@@ -60,9 +60,9 @@ static int check(const QsScenario *sc, const QsLog *log, char *err, size_t err_l
 static void collect(QsRunEvents *e, const QzVehicleOutputs *fw)
 {
     e->flags |= fw->flags;
-    e->events |= fw->supervisor.events;
-    e->failsafe = fw->supervisor.failsafe >= 0 ? fw->supervisor.failsafe : e->failsafe;
-    e->refused_check = fw->supervisor.refused_check >= 0 ? fw->supervisor.refused_check : e->refused_check;
+    e->events |= fw->decision.supervisor.events;
+    e->failsafe = fw->decision.supervisor.failsafe >= 0 ? fw->decision.supervisor.failsafe : e->failsafe;
+    e->refused_check = fw->decision.supervisor.refused_check >= 0 ? fw->decision.supervisor.refused_check : e->refused_check;
 }
 
 static const QsRunEvents kNoEvents = {0u, 0u, -1, -1};
@@ -80,7 +80,7 @@ static void record(QsLog *log, size_t row, double t, const QsPlant *p, const QsI
         if (log->acc_raw) log->acc_raw[3 * row + (size_t)i] = imu->acc_counts[i];
     }
     if (log->euler_est) {
-        QzEuler e = qz_quat_to_euler(fw->q);
+        QzEuler e = qz_quat_to_euler(fw->estimate.q);
         log->euler_est[3 * row + 0] = e.psi;
         log->euler_est[3 * row + 1] = e.theta;
         log->euler_est[3 * row + 2] = e.phi;
@@ -91,10 +91,10 @@ static void record(QsLog *log, size_t row, double t, const QsPlant *p, const QsI
         if (log->esc_duty) log->esc_duty[4 * row + (size_t)i] = s->esc_duty_pct[i];
     }
     if (log->q_est) {
-        log->q_est[4 * row + 0] = fw->q.w;
-        log->q_est[4 * row + 1] = fw->q.x;
-        log->q_est[4 * row + 2] = fw->q.y;
-        log->q_est[4 * row + 3] = fw->q.z;
+        log->q_est[4 * row + 0] = fw->estimate.q.w;
+        log->q_est[4 * row + 1] = fw->estimate.q.x;
+        log->q_est[4 * row + 2] = fw->estimate.q.y;
+        log->q_est[4 * row + 3] = fw->estimate.q.z;
     }
     if (log->vbat) log->vbat[row] = s->vbat_v;
     if (log->ibat) log->ibat[row] = s->ibat_a;
@@ -106,7 +106,7 @@ static void record(QsLog *log, size_t row, double t, const QsPlant *p, const QsI
     if (log->sup_events) log->sup_events[row] = ev->events;
     if (log->failsafe) log->failsafe[row] = ev->failsafe;
     if (log->refused_check) log->refused_check[row] = ev->refused_check;
-    if (log->flight_mode) log->flight_mode[row] = fw->mode;
+    if (log->flight_mode) log->flight_mode[row] = fw->control.mode;
 }
 
 int qs_run_start(QsRun *run, QsScenario *sc, QsLog *log, char *err, size_t err_len)

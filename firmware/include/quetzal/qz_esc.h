@@ -80,6 +80,12 @@ QzStatus qz_esc_output_at(const QzEscSettings *settings, bool armed,
                           const float throttle[QZ_MOTOR_COUNT], float loop_rate_hz,
                           uint32_t timer_clock_hz, uint32_t max_period_counts, QzEscOutput *out);
 
+/* As qz_esc_output_at, motor by motor: run[i] says whether ESC i gets the pulse of throttle[i] or
+ * the stop pulse (the vehicle's gate: all armed, one in a motor test, none otherwise). */
+QzStatus qz_esc_output_motors(const QzEscSettings *settings, const bool run[QZ_MOTOR_COUNT],
+                              const float throttle[QZ_MOTOR_COUNT], float loop_rate_hz,
+                              uint32_t timer_clock_hz, uint32_t max_period_counts, QzEscOutput *out);
+
 /* The frame rate the settings give at loop_rate_hz, Hz; 0 when it is not defined. */
 float qz_esc_frame_rate_hz(const QzEscSettings *settings, float loop_rate_hz);
 

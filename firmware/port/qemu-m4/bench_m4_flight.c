@@ -112,11 +112,11 @@ static bool warm_up(const Ground *g, uint64_t *t)
         QzNodeInputs ni = inputs(i, rx);
         qz_node_step(&node, &ni, &no);
     }
-    bool flying = no.vehicle.armed && no.vehicle.mode == QZ_FLIGHT_STABILIZED;
+    bool flying = no.vehicle.armed && no.vehicle.control.mode == QZ_FLIGHT_STABILIZED;
     if (!flying) {
         printf("bench_m4: NOT flying STABILIZED after the warm-up (armed %d, mode %u, flags 0x%x): the "
                "figures below are not the flight case\n",
-               (int)no.vehicle.armed, (unsigned)no.vehicle.mode, (unsigned)no.vehicle.flags);
+               (int)no.vehicle.armed, (unsigned)no.vehicle.control.mode, (unsigned)no.vehicle.flags);
     }
     return flying;
 }
@@ -195,8 +195,8 @@ static double vehicle_alone(uint64_t *t)
         qz_step(&v, &vin, &vo);
         insn_sum += bench_per_count * (double)bench_elapsed(c0, bench_now());
     }
-    if (vo.mode != QZ_FLIGHT_STABILIZED || !vo.armed) {
-        printf("bench_m4: the copied vehicle did not fly STABILIZED (mode %u)\n", (unsigned)vo.mode);
+    if (vo.control.mode != QZ_FLIGHT_STABILIZED || !vo.armed) {
+        printf("bench_m4: the copied vehicle did not fly STABILIZED (mode %u)\n", (unsigned)vo.control.mode);
     }
     return insn_sum / N;
 }

@@ -190,7 +190,7 @@ static void hil_loop(void)
         QzNodeOutputs out;
         (void)qz_node_step(&node, &in, &out); /* a refused tick is reported over the link */
         (void)flight_uart_write(FLIGHT_UART_GCS, tx_buf, out.tx_len);
-        flight_hil_reply(s.tick, out.vehicle.esc.pulse_us, out.vehicle.armed, out.vehicle.mode);
+        flight_hil_reply(s.tick, out.vehicle.esc.pulse_us, out.vehicle.armed, out.vehicle.control.mode);
         flight_uart_service();
     }
 }
