@@ -7,15 +7,15 @@ VENV    := .venv
 PY      := $(VENV)/bin/python
 BUILD   := build
 JOBS    ?= $(shell nproc 2>/dev/null || echo 2)
-# The shared BROAD trials (CC BY 4.0) for the attitude benchmark and tests; QZ_BROAD_DIR for pytest.
-# (a clone elsewhere on this workplace's machines finds them at /work/shared).
-BROAD   ?= $(or $(wildcard ../shared/data/broad),$(wildcard /work/shared/data/broad),../shared/data/broad)
+# The shared BROAD trials (CC BY 4.0) for the attitude benchmark and tests, beside the clone in
+# ../shared/data/broad, or wherever BROAD=DIR says; QZ_BROAD_DIR for pytest.
+BROAD   ?= ../shared/data/broad
 export QZ_BROAD_DIR ?= $(abspath $(BROAD))
 
 CORE_SOURCES := $(wildcard firmware/include/quetzal/*.h firmware/src/*.c firmware/src/*.h sim/include/qzsim/*.h sim/src/*.c sim/src/*.h tools/mavgen.py)
 PY_SOURCES   := pyproject.toml setup.py $(wildcard python/quetzal/*.py python/quetzal/*/*.py)
 
-.PHONY: demo calibrated-demo test bench deps venv c-test arm-test qemu-flight py-test clean
+.PHONY: demo calibrated-demo test bench deps venv c-test arm-test qemu-flight py-test lint clean
 
 # The paper's workflow: its numbers, then its experiments on the virtual test stand.
 # (--force: a second `make demo` replaces the first one's outputs instead of refusing them.)
@@ -57,7 +57,7 @@ calibrated-demo: venv
 	$(VENV)/bin/quetzal sim scenarios/stand-stabilized.toml --params $(CAL_OUT)/params.json \
 	    --out $(CAL_OUT)/stand-stabilized --force
 
-test: deps c-test arm-test fuzz-smoke py-test
+test: deps lint c-test arm-test fuzz-smoke py-test
 
 bench: venv arm-build $(VENV)/.rotorpy $(VENV)/.attitude-peers $(VENV)/.imucal
 	$(VENV)/bin/quetzal bench core --arm-build $(BUILD)/arm
@@ -137,7 +137,12 @@ qemu-flight: arm-build
 # QZ_REQUIRE_ARM=1: the tests of the ARM image under QEMU (test_qemu_flight.py) fail instead of
 # skipping when the image or QEMU is missing, so a broken ARM build cannot pass unnoticed.
 py-test: venv arm-build $(VENV)/.mavproxy
-	QZ_REQUIRE_ARM=1 $(PY) -m pytest -q python/tests
+	QZ_REQUIRE_ARM=1 $(PY) -m pytest -q --strict-markers python/tests
+
+# ruff (pinned in the [test] extra, rules in pyproject.toml): pyflakes, pycodestyle, import order,
+# bugbear. The import layers themselves are python/tests/test_import_layers.py's.
+lint: venv
+	$(VENV)/bin/ruff check python tools
 
 # MAVProxy is only the SITL tests' third-party ground station, so only the tests install it.
 $(VENV)/.mavproxy: $(VENV)/.installed

@@ -35,7 +35,8 @@ def _real(values, name: str) -> np.ndarray:
     except (ValueError, TypeError):
         raise ValueError(f"{name} must be a regular numeric array, got a ragged sequence") from None
     if arr.dtype.kind not in "iuf":
-        raise ValueError(f"{name} must be real numbers, got {arr.dtype if arr.dtype.kind != 'O' else type(values).__name__}")
+        got = arr.dtype if arr.dtype.kind != "O" else type(values).__name__
+        raise ValueError(f"{name} must be real numbers, got {got}")
     return arr
 
 

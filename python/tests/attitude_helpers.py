@@ -21,5 +21,6 @@ def errors_deg(q_wxyz, truth):
 def static_log(attitude_rot, n, rng=None, gyr_noise=0.0, acc_noise=0.0):
     """n samples at rest in attitude_rot (body to NED): gyro and specific force, plus white noise from rng."""
     gyr = np.zeros((n, 3)) + (rng.normal(0.0, gyr_noise, (n, 3)) if rng is not None else 0.0)
-    acc = np.tile(attitude_rot.inv().apply(UP_NED), (n, 1)) + (rng.normal(0.0, acc_noise, (n, 3)) if rng is not None else 0.0)
+    acc = (np.tile(attitude_rot.inv().apply(UP_NED), (n, 1))
+           + (rng.normal(0.0, acc_noise, (n, 3)) if rng is not None else 0.0))
     return gyr, acc

@@ -38,7 +38,8 @@ class Sitl:
 
             self.params.write_text(json.dumps({"params": QUICK_START}))
         args = [*QUETZAL, "sitl", *([scenario] if scenario else []), "--gcs", f"udp:127.0.0.1:{self.port}",
-                "--params", str(self.params), *(() if "--verbose" in extra else ("--quiet",)), *(e for e in extra if e != "--verbose")]
+                "--params", str(self.params), *(() if "--verbose" in extra else ("--quiet",)),
+                *(e for e in extra if e != "--verbose")]
         if key is not None:
             key_file = tmp_path / "key.hex"
             key_file.write_text(key.hex())

@@ -8,7 +8,6 @@ real-data bounds.
 """
 
 import dataclasses
-
 import math
 import os
 from pathlib import Path

@@ -28,7 +28,8 @@ def paper_rk4_np(gyr, rate_hz, step_s, rates, initial):
     out = []
     for k, w_end in enumerate(gyr):
         w_start = gyr[k - 1] if (rates == "linear" and k > 0) else w_end
-        rate_at = lambda s: w_start + (w_end - w_start) * s  # noqa: E731
+        # Called only within this sample's steps, so the late binding B023 warns of cannot bite.
+        rate_at = lambda s: w_start + (w_end - w_start) * s  # noqa: E731, B023
         for i in range(steps):
             s0, s1 = i / steps, (i + 1) / steps
             k1 = euler_rates_np(e, rate_at(s0))

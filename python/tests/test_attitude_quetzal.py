@@ -7,14 +7,14 @@ CC BY 4.0), read from <repo>/../shared/data/broad. The synthetic truths come fro
 and scipy.signal's analog Butterworth filter, never from the estimator itself.
 """
 
-import os
 import dataclasses
+import os
 from pathlib import Path
 
 import numpy as np
 import pytest
 import scipy.io
-from attitude_helpers import G, UP_NED, errors_deg, static_log
+from attitude_helpers import UP_NED, G, errors_deg, static_log
 from scipy import signal
 from scipy.spatial.transform import Rotation
 

@@ -3,10 +3,10 @@ measurement and the 10 Hz resampling against analytic signals, loading, and the 
 synthetic BROAD folder. Data format: BROAD (Laidig et al., Data 6(7):72, 2021,
 doi:10.3390/data6070072, CC BY 4.0); the real trials are not needed here."""
 
-import os
 import importlib.util
 import json
 import math
+import os
 from pathlib import Path
 
 import numpy as np
@@ -163,7 +163,8 @@ def write_trial(path, rate=100.0, seconds=24.0):
 def test_load_trial_reads_the_fields(tmp_path):
     write_trial(tmp_path / "01_synthetic.mat")
     trial = broad.load_trial(tmp_path / "01_synthetic.mat")
-    assert (trial.name, trial.rate_hz, trial.gyr.shape, trial.quat.shape) == ("01_synthetic", 100.0, (2400, 3), (2400, 4))
+    assert (trial.name, trial.rate_hz, trial.gyr.shape, trial.quat.shape) == \
+        ("01_synthetic", 100.0, (2400, 3), (2400, 4))
     assert trial.movement.dtype == bool and trial.movement.sum() == 1699
 
 

@@ -5,8 +5,7 @@ import math
 
 import numpy as np
 import pytest
-from calib_gyro_helpers import (AXES, B_TRUE, COUNTS_PER_DPS, FULL_RATES, S_TRUE, ZERO_COUNTS, full_records,
-                                table_record)
+from calib_gyro_helpers import AXES, B_TRUE, COUNTS_PER_DPS, FULL_RATES, S_TRUE, ZERO_COUNTS, full_records, table_record
 
 from quetzal.calib import GyroCalibrationError, GyroRecord, apply_calibration, calibrate
 
@@ -17,7 +16,8 @@ def test_full_model_recovers_known_scale_cross_axis_and_bias_within_its_standard
     assert np.all(np.abs(cal.bias - B_TRUE) < 4 * cal.bias_se)
     truth = np.linalg.inv(S_TRUE) * math.pi / 180
     assert np.all(np.abs(cal.matrix - truth) < 4 * cal.matrix_se)
-    assert cal.residual_rms_dps < 0.1 and cal.residual_rms_ppm_fs == pytest.approx(1e6 * cal.residual_rms_dps / 40, rel=1e-4)
+    assert cal.residual_rms_dps < 0.1
+    assert cal.residual_rms_ppm_fs == pytest.approx(1e6 * cal.residual_rms_dps / 40, rel=1e-4)
 
 
 def test_full_model_standard_errors_cover_the_truth_at_the_normal_rate():
@@ -115,4 +115,5 @@ def test_an_insignificant_g_sensitivity_is_left_out_with_its_p_values(rng):
     cal = calibrate(orientation_records(rng, np.zeros((3, 3)), six), "full")
     assert cal.g_sensitivity is None
     assert any("not significant (Wald p =" in n for n in cal.notes)
-    assert calibrate(orientation_records(rng, np.zeros((3, 3)), six), "full", g_sensitivity="on").g_sensitivity is not None
+    forced = calibrate(orientation_records(rng, np.zeros((3, 3)), six), "full", g_sensitivity="on")
+    assert forced.g_sensitivity is not None

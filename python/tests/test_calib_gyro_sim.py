@@ -5,8 +5,18 @@ import math
 
 import numpy as np
 import pytest
-from calib_gyro_helpers import (AXES, B_TRUE, COUNTS_PER_DPS, PAPER_B, PAPER_M, S_TRUE, ZERO_COUNTS, full_records,
-                                sim_record, table_scenario)
+from calib_gyro_helpers import (
+    AXES,
+    B_TRUE,
+    COUNTS_PER_DPS,
+    PAPER_B,
+    PAPER_M,
+    S_TRUE,
+    ZERO_COUNTS,
+    full_records,
+    sim_record,
+    table_scenario,
+)
 
 from quetzal.calib import calibrate, find_plateaus
 

@@ -10,7 +10,6 @@ from scipy.optimize import brentq
 
 from quetzal.calib import motor_fits, motors
 
-
 # ---------------------------------------------------------------------------------------------
 # Table 2
 

@@ -7,8 +7,8 @@ import json
 import pytest
 from calib_motors_helpers import KF, PNG_MAGIC, RPM, step_log, table2_like, write_csv
 
-from quetzal.cli.calibrate_motors import register
 from quetzal.cli import main as quetzal_main
+from quetzal.cli.calibrate_motors import register
 
 
 def main(argv):

@@ -281,7 +281,8 @@ def test_simulated_still_gyro_gives_back_its_noise_density(still_log):
 
 def test_command_reads_a_simulator_log(still_log, tmp_path, capsys):
     path = still_log.save(tmp_path / "log.npz")
-    assert quetzal_main(["noise", str(path), "--json", "--confidence", "0.99", "--yaml", str(tmp_path / "imu.yaml")]) == 0
+    argv = ["noise", str(path), "--json", "--confidence", "0.99", "--yaml", str(tmp_path / "imu.yaml")]
+    assert quetzal_main(argv) == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc["sample_rate_hz"] == pytest.approx(200.0) and doc["samples"] == 12001
     acc_lsb = 3.3 / 1023 / 0.0306  # m/s^2 per count through the firmware's accelerometer chain

@@ -27,7 +27,8 @@ def test_rolling_right_raises_the_horizon_on_the_right():
 def test_nose_up_sinks_the_horizon_by_the_scaled_amount():
     level = sum(r.count(render.GROUND) for r in render.horizon(0.0, 0.0, height=9))
     # pitch_full moves the horizon from the centre to the edge: half of it moves two of four rows.
-    up = sum(r.count(render.GROUND) for r in render.horizon(0.0, math.radians(15), height=9, pitch_full=math.radians(30)))
+    rows = render.horizon(0.0, math.radians(15), height=9, pitch_full=math.radians(30))
+    up = sum(r.count(render.GROUND) for r in rows)
     assert level - up == 2 * 21
 
 

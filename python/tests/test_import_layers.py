@@ -167,8 +167,8 @@ def test_the_cycle_finder_reports_a_cycle():
 
 def test_no_import_cycles():
     graph = import_graph()
-    report = [f"{len(c)} modules import each other: {', '.join(c)}\n  e.g. {_describe(graph, _cycle_in(graph, set(c), c[0]))}"
-              for c in components(graph)]
+    report = [f"{len(c)} modules import each other: {', '.join(c)}\n"
+              f"  e.g. {_describe(graph, _cycle_in(graph, set(c), c[0]))}" for c in components(graph)]
     assert not report, "import cycles in python/quetzal:\n" + "\n".join(report)
 
 

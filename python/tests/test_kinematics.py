@@ -105,7 +105,7 @@ def test_euler_rates_match_finite_difference_of_scipy_trajectory(rng):
     for _ in range(10):
         r0 = Rotation.random(random_state=rng)
         omega = rng.normal(scale=1.0, size=3)
-        ang = lambda tt: (r0 * Rotation.from_rotvec(np.outer(tt, omega))).as_euler("ZYX")  # noqa: E731
+        ang = lambda tt: (r0 * Rotation.from_rotvec(np.outer(tt, omega))).as_euler("ZYX")  # noqa: E731, B023 (this draw's)
         a = ang(t)
         fd = wrap(ang(t + dt) - ang(t - dt)) / (2 * dt)
         ok = np.cos(a[:, 1]) > 0.1  # tan(theta) <= 10 keeps the float32 result well conditioned

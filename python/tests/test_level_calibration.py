@@ -31,7 +31,8 @@ def test_the_replay_is_the_lockstep_firmware(rest):
     for t, g, a in zip(log.t[:n], log.gyro_raw[:n], log.acc_raw[:n]):
         inp.time_us, inp.gyro_counts, inp.acc_counts = int(round(t * 1e6)), g.tolist(), a.tolist()
         lib.qz_step(v, inp, out)
-    assert [out.estimate.q.w, out.estimate.q.x, out.estimate.q.y, out.estimate.q.z] == pytest.approx(log.q_est[n - 1].tolist(), abs=0.0)
+    q = out.estimate.q
+    assert [q.w, q.x, q.y, q.z] == pytest.approx(log.q_est[n - 1].tolist(), abs=0.0)
 
 
 def test_offsets_are_the_tilt_of_the_mean_specific_force(rest):

@@ -19,6 +19,7 @@ pytest.importorskip("pymavlink")
 from pymavlink import mavutil  # noqa: E402
 
 from quetzal.hil.board import BoardError, QemuProcess  # noqa: E402
+
 # The SITL tests' quick arming: the estimator converges in 0.5 s, finds the gyro bias in 0.3 s.
 from quetzal.sitl.params_file import QUICK_START  # noqa: E402
 

@@ -60,7 +60,8 @@ def window(log, a: float, b: float) -> np.ndarray:
 
 
 def test_the_board_flies_the_stand_level_then_steps_10_deg_of_roll(flown):
-    print(f"\nHIL lockstep: {flown.ticks_per_s:.0f} ticks per wall second ({len(flown.t)} ticks in {flown.wall_s:.1f} s)")
+    print(f"\nHIL lockstep: {flown.ticks_per_s:.0f} ticks per wall second "
+          f"({len(flown.t)} ticks in {flown.wall_s:.1f} s)")
     assert "HIL lockstep on UART1" in flown.boot_line
     armed_at = flown.t[np.argmax(flown.armed)]
     assert flown.armed.any() and T_ARM <= armed_at < T_ARM + 0.05

@@ -45,7 +45,7 @@ def table_log():
 def test_rate_table_follows_the_first_order_response_of_its_pi_loop(table_log):
     t = table_log.t
     expected = np.zeros_like(t)
-    for (t0, r0), (t1, r1) in zip(STEPS, STEPS[1:]):
+    for (_t0, r0), (t1, r1) in zip(STEPS, STEPS[1:]):
         expected += np.where(t >= t1, math.radians(r1 - r0) * (1 - np.exp(-(t - t1) / TAU)), 0.0)
     assert np.max(np.abs(table_log.table_rate - expected)) < 1e-6
     for t1, r1 in STEPS[1:]:  # within 2 % of the step after four time constants

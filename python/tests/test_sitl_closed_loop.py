@@ -9,7 +9,6 @@ import pytest
 
 pytest.importorskip("pymavlink")
 from pymavlink import mavutil  # noqa: E402
-
 from sitl_client import MAV_CMD_COMPONENT_ARM_DISARM, Sitl  # noqa: E402
 
 ACCEPTED = mavutil.mavlink.MAV_RESULT_ACCEPTED

@@ -16,7 +16,6 @@ import time
 from pathlib import Path
 
 import pytest
-
 from sitl_client import QUETZAL, free_udp_port
 
 MAVPROXY = Path(sys.executable).with_name("mavproxy.py")

@@ -68,7 +68,6 @@ def test_unknown_names_are_reported_not_loaded(tmp_path):
 def test_a_parameter_set_over_mavlink_survives_a_restart(tmp_path):
     pytest.importorskip("pymavlink")
     from pymavlink import mavutil
-
     from sitl_client import Sitl
 
     name, value = "FS_LINK_TIMEOUT", 0.8

@@ -8,7 +8,6 @@ import pytest
 
 pytest.importorskip("pymavlink")
 from pymavlink import mavutil  # noqa: E402
-
 from sitl_client import QUETZAL  # noqa: E402
 
 

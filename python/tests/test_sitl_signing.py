@@ -13,7 +13,6 @@ import pytest
 
 pytest.importorskip("pymavlink")
 from pymavlink import mavutil  # noqa: E402
-
 from sitl_client import MAV_CMD_COMPONENT_ARM_DISARM, QUETZAL, Sitl  # noqa: E402
 
 ACCEPTED = mavutil.mavlink.MAV_RESULT_ACCEPTED

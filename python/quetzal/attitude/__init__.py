@@ -37,6 +37,7 @@ from typing import Callable
 import numpy as np
 
 from quetzal.attitude.runners import _FLAG_CONVERGED, _FLAG_REST, AttitudeResult, _paper, _quetzal, _run_quetzal
+
 # _C_DEFAULTS stays reachable here, where it was before the split.
 from quetzal.attitude.settings import _C_DEFAULTS, PaperSettings, QuetzalSettings, _is_real  # noqa: F401
 from quetzal.core import float32_rows, lib
@@ -67,7 +68,14 @@ DEFAULT_METHOD = "quetzal"
 
 
 def methods() -> dict[str, type]:
-    """The registered methods and their settings dataclasses (fields = accepted settings)."""
+    """The registered methods and their settings dataclasses.
+
+    Returns
+    -------
+    dict of str to type
+        {method name: its settings dataclass}; the dataclass's fields are the settings
+        :func:`estimate` accepts for that method.
+    """
     return {name: m.settings_type for name, m in _METHODS.items()}
 
 
@@ -151,10 +159,27 @@ def estimate_full(gyr, acc, rate_hz, **settings) -> AttitudeResult:
     Takes the same arguments (``acc`` required; settings: :class:`QuetzalSettings`)
     and makes the same single ``qz_batch_ahrs`` call.
 
+    Parameters
+    ----------
+    gyr : array_like, shape (N, 3)
+        Body rates, rad/s, body FRD axes, sampled uniformly at ``rate_hz``; NaN or saturated
+        samples are flagged and skipped.
+    acc : array_like, shape (N, 3)
+        Specific force, m/s^2, body axes, same samples (at rest it points up).
+    rate_hz : float
+        Sample rate, Hz, at least 1.
+    **settings
+        Fields of :class:`QuetzalSettings`.
+
     Returns
     -------
     AttitudeResult
         Quaternions, 3-2-1 angles, bias estimate, rest / convergence / rejection flags per sample.
+
+    Raises
+    ------
+    ValueError
+        For an unknown setting, a bad value, a missing ``acc`` or a log of the wrong shape.
     """
     s = _settings("quetzal", settings)
     gyr32, acc32 = _log(gyr, acc, rate_hz, "quetzal")
@@ -171,10 +196,26 @@ def estimate_full(gyr, acc, rate_hz, **settings) -> AttitudeResult:
 def paper_euler(gyr, rate_hz, **settings) -> np.ndarray:
     """The paper method's 3-2-1 angles: like ``estimate(gyr, None, rate_hz, "paper", ...)``.
 
+    Parameters
+    ----------
+    gyr : array_like, shape (N, 3)
+        Body rates, rad/s, body FRD axes, sampled uniformly at ``rate_hz``; all finite.
+    rate_hz : float
+        Sample rate, Hz.
+    **settings
+        Fields of :class:`PaperSettings` (initial angles, rate interpolation, ``on_singular``).
+
     Returns
     -------
     numpy.ndarray, shape (N, 3)
         [psi, theta, phi] in rad at each sample, float64 (psi, phi wrapped to (-pi, pi]).
+
+    Raises
+    ------
+    ValueError
+        For an unknown setting, a bad value, or a log of the wrong shape or with non-finite samples.
+    SingularPitchError
+        With ``on_singular="raise"``, when the integration reaches |pitch| ~ 90 deg.
     """
     s = _settings("paper", settings)
     gyr32, _ = _log(gyr, None, rate_hz, "paper")

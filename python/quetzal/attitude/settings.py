@@ -61,7 +61,8 @@ class PaperSettings:
         except (TypeError, ValueError):
             raise ValueError(f"initial must be (psi, theta, phi) in rad, got {self.initial!r}") from None
         if len(initial) != 3 or not all(math.isfinite(a) for a in initial) or abs(initial[1]) >= math.pi / 2:
-            raise ValueError(f"initial must be 3 finite angles (psi, theta, phi) with |theta| < pi/2, got {self.initial!r}")
+            raise ValueError("initial must be 3 finite angles (psi, theta, phi) with |theta| < pi/2, "
+                             f"got {self.initial!r}")
         object.__setattr__(self, "initial", initial)
 
 

@@ -36,7 +36,8 @@ METHODS = {
     "quetzal_delay": "Quetzal, latency_s = the trial's delay measured against the optical reference minus half "
                      "a sample (calibrated with the reference: what latency compensation buys when the delay is known)",
     "vqf": "VQF 6D, defaults (VQF(Ts).updateBatch(gyr, acc)['quat6D'])",
-    "fusion": "Fusion (imufusion), AhrsSettings defaults at the data rate, ENU; a Python loop of update_no_magnetometer",
+    "fusion": "Fusion (imufusion), AhrsSettings defaults at the data rate, ENU; "
+              "a Python loop of update_no_magnetometer",
     "paper": "the paper's RK4 Euler integrator, gyro only, at the data rate (started at the accelerometer's tilt)",
     "paper_10hz": "the same at 10 Hz: gyro averaged over each 0.1 s block, its attitude held until the next block",
 }
@@ -111,7 +112,8 @@ def run_vqf(trial: broad.Trial, repeats: int):
     import vqf
 
     gyr, acc = np.ascontiguousarray(trial.gyr), np.ascontiguousarray(trial.acc)
-    out, ns = _best(lambda: (lambda f=vqf.VQF(1.0 / trial.rate_hz): f.updateBatch(gyr, acc)), repeats, len(gyr))
+    # The default is the untimed setup: a fresh filter each time make_call() builds the timed call.
+    out, ns = _best(lambda: (lambda f=vqf.VQF(1.0 / trial.rate_hz): f.updateBatch(gyr, acc)), repeats, len(gyr))  # noqa: B008
     return np.asarray(out["quat6D"], dtype=float), ns
 
 
@@ -209,9 +211,11 @@ def run_trial(trial: broad.Trial, repeats: int, available: set, notes: list) -> 
     # Our estimator integrates sample k as the mean rate over the interval ending at it, which already
     # lags the instantaneous rate by half a sample; only the rest is latency to predict away.
     latency_s = latency_setting(delay_s, trial.rate_hz) if math.isfinite(delay_s) else math.nan
-    runners = {"quetzal": lambda: run_quetzal(trial, repeats), "quetzal_delay": lambda: run_quetzal(trial, repeats, latency_s),
+    runners = {"quetzal": lambda: run_quetzal(trial, repeats),
+               "quetzal_delay": lambda: run_quetzal(trial, repeats, latency_s),
                "vqf": lambda: run_vqf(trial, repeats), "fusion": lambda: run_fusion(trial, repeats),
-               "paper": lambda: run_paper(trial, repeats), "paper_10hz": lambda: run_paper(trial, repeats, PAPER_LOW_HZ)}
+               "paper": lambda: run_paper(trial, repeats),
+               "paper_10hz": lambda: run_paper(trial, repeats, PAPER_LOW_HZ)}
     results = {}
     for key in METHODS:
         results[key] = None

@@ -235,7 +235,7 @@ def run(trials, data: str = "", progress=None) -> Budget:
 def format_result(r: Budget, text_table) -> str:
     head = ["run"] + [t.name[:2] for t in r.trials] + ["mean", "worst"]
     rows = []
-    for key, what in r.rows:
+    for key, _what in r.rows:
         values = [t.inclination_rmse_deg[key] for t in r.trials]
         rows.append([key] + [f"{v:.3f}" for v in values] + [f"{r.mean[key]:.3f}", f"{max(values):.3f}"])
     lines = ["Attitude error budget: BROAD inclination RMSE (deg) over the motion phase, one error source",

@@ -56,7 +56,8 @@ def find_trials(folder) -> list[Path]:
     """The ``.mat`` files in ``folder``, sorted by name; BroadError if there are none."""
     path = Path(folder)
     if not path.is_dir():
-        raise BroadError(f"{str(folder)!r} is not a directory" if path.exists() else f"no such directory: {str(folder)!r}")
+        raise BroadError(f"{str(folder)!r} is not a directory" if path.exists()
+                         else f"no such directory: {str(folder)!r}")
     files = sorted(p for p in path.iterdir() if p.suffix.lower() == ".mat" and p.is_file())
     if not files:
         raise BroadError(f"no .mat files in {str(folder)!r} (expected BROAD trials, e.g. ../shared/data/broad)")
@@ -72,7 +73,8 @@ def load_trial(path) -> Trial:
         d = scipy.io.loadmat(path)
     except Exception as exc:  # scipy raises a zoo of types for a bad file; all mean the same here
         detail = str(exc).strip().splitlines()
-        raise BroadError(f"{path.name}: not a readable MATLAB file ({detail[0] if detail else type(exc).__name__})") from None
+        why = detail[0] if detail else type(exc).__name__
+        raise BroadError(f"{path.name}: not a readable MATLAB file ({why})") from None
     missing = [f for f in _FIELDS if f not in d]
     if missing:
         raise BroadError(f"{path.name}: not a BROAD trial, missing {', '.join(missing)}")

@@ -31,8 +31,19 @@ import numpy as np
 
 from quetzal.bench import calib_protocol
 from quetzal.bench.calib_protocol import (  # noqa: F401 - the bench's public names
-    GRAVITY, PLATEAU_S, PROTOCOLS, RATE_HZ, TABLE_AXES, TRUE_BIAS_DPS, TRUE_MISALIGNMENT, TRUE_SCALE, scenario,
-    true_model, turn_on_bias_floor_dps, worst_of)
+    GRAVITY,
+    PLATEAU_S,
+    PROTOCOLS,
+    RATE_HZ,
+    TABLE_AXES,
+    TRUE_BIAS_DPS,
+    TRUE_MISALIGNMENT,
+    TRUE_SCALE,
+    scenario,
+    true_model,
+    turn_on_bias_floor_dps,
+    worst_of,
+)
 
 TARGETS = {"scale_pct": 0.05, "bias_dps": 0.01, "misalignment_mrad": 0.1}
 UNITS = {"scale_pct": "%", "bias_dps": "deg/s", "misalignment_mrad": "mrad"}
@@ -231,7 +242,8 @@ def _run(seeds, rate_hz, configs, protocol) -> CalibBench:
                                       errs["quetzal"], wall["quetzal"], expected=summarize(predicted)[0])}
         positive = "+".join(f"{r:g}" for r in sorted({abs(r) for r in proto.turning}))
         methods["imucal"] = _method(
-            f"imucal {imucal_version or '(missing)'} TurntableCalibration (Ferraris): bias from the rest plateaus, scale and "
+            f"imucal {imucal_version or '(missing)'} TurntableCalibration (Ferraris): bias from the rest plateaus, "
+            "scale and "
             f"misalignment from the {positive} deg/s plateaus integrated, one rotation per axis: those turning "
             "positively about +x, +y, +z (Ferraris has no use for the other direction)", errs["imucal"],
             wall["imucal"], imucal_note)
@@ -264,7 +276,8 @@ def _method(description, errors, fit_s, note="", expected=None) -> MethodResult:
 
 def format_result(r: CalibBench, text_table) -> str:
     out = ["Quetzal bench calib: gyro calibration on simulated rate-table runs, against the known truth",
-           f"  {r.setup}", "  error = of the calibrated output (docs/benchmarks.md); worst and RMS over seeds and axes;",
+           f"  {r.setup}",
+           "  error = of the calibrated output (docs/benchmarks.md); worst and RMS over seeds and axes;",
            "  expected rms = what the fit's own standard errors predict (the floor of this protocol for the model)"]
     for c in r.configs:
         out += ["", f"{c.name}: {c.description}"]

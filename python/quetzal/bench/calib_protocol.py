@@ -75,7 +75,8 @@ def scenario(axis: str, seed: int, rate_hz: float = RATE_HZ, random_walk: bool =
              protocol: str = "recommended") -> dict:
     """One rate-table run about ``axis`` as a parse_scenario dict."""
     rates = PROTOCOLS[protocol].rates_dps
-    gyro = {"scale": list(TRUE_SCALE), "bias": list(TRUE_BIAS_DPS), "misalignment": [list(r) for r in TRUE_MISALIGNMENT],
+    gyro = {"scale": list(TRUE_SCALE), "bias": list(TRUE_BIAS_DPS),
+            "misalignment": [list(r) for r in TRUE_MISALIGNMENT],
             "zero_v": ZERO_V, "sensitivity_v": SENSITIVITY_V, "adc_vref_v": VREF_V, "adc_full_scale": FULL_SCALE,
             "noise_density": [NOISE_DENSITY] * 3, "bias_rw_density": [BIAS_RW_DENSITY if random_walk else 0.0] * 3}
     return {"scenario": {"name": f"bench-calib-{axis}", "duration_s": PLATEAU_S * len(rates), "seed": seed},

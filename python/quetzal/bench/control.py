@@ -29,8 +29,30 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from quetzal.bench.control_cases import (  # noqa: F401 - the bench's public names, as before the split
-    DRAIN_AH, DRAIN_S, DRAIN_WINDOW, PAPER_GYRO, SEEDS, STEP_DEG, T_ARM, T_END, T_STEP, T_THROTTLE, Drain, Hover,
-    Impulse, Step, _metrics, _response, _roll_pitch_deg, _scenario, drain, hover, impulse, step_metrics, steps)
+    DRAIN_AH,
+    DRAIN_S,
+    DRAIN_WINDOW,
+    PAPER_GYRO,
+    SEEDS,
+    STEP_DEG,
+    T_ARM,
+    T_END,
+    T_STEP,
+    T_THROTTLE,
+    Drain,
+    Hover,
+    Impulse,
+    Step,
+    _metrics,
+    _response,
+    _roll_pitch_deg,
+    _scenario,
+    drain,
+    hover,
+    impulse,
+    step_metrics,
+    steps,
+)
 from quetzal.bench.control_level import LEVEL_REST_S, acc_calibration, level_calibration, level_offsets  # noqa: F401
 
 __all__ = ["run", "format_result", "ControlBench", "step_metrics"]
@@ -72,7 +94,8 @@ def format_result(r: ControlBench, text_table) -> str:
     out = ["quetzal bench control: lockstep, gimbal stand, STABILIZED, 1 kHz firmware, 10 deg stick steps "
            f"(true attitude change from trim; the average response of {runs} seeded runs, and the runs' spread about "
            "it over the last 2 s)",
-           text_table(["ESC output", "axis", "rise s", "overshoot %", "2 % settle s", "ss error deg", "runs' spread deg"],
+           text_table(["ESC output", "axis", "rise s", "overshoot %", "2 % settle s", "ss error deg",
+                       "runs' spread deg"],
                       [[s.esc, s.axis, f"{s.rise_s:.3f}", f"{s.overshoot_pct:.1f}", f"{s.settle_s:.3f}",
                         f"{s.ss_error_deg:.3f}", f"{s.spread_deg:.3f}"] for s in r.steps]
                       + [["target", "", f"<= {T['rise_s']}", f"<= {T['overshoot_pct']}", f"<= {T['settle_s']}",

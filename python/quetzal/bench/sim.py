@@ -27,11 +27,26 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from quetzal.bench.sim_frames import (FLIP, GRAVITY, attitude_angle, divergence, quat_from_rotorpy, quat_to_rotorpy,
-                                      rotor_positions_frd, rotor_sequence, rotorpy_params)
-from quetzal.bench.sim_plant import (MOTOR_LAG_OFF_S, LoopSpeed, hover_scenario, hover_throttle, loop_speed,
-                                     quetzal_trajectory)
-from quetzal.bench.sim_plant import _run_once  # noqa: F401  (the tests time one run of the hover)
+from quetzal.bench.sim_frames import (
+    FLIP,
+    GRAVITY,
+    attitude_angle,
+    divergence,
+    quat_from_rotorpy,
+    quat_to_rotorpy,
+    rotor_positions_frd,
+    rotor_sequence,
+    rotorpy_params,
+)
+from quetzal.bench.sim_plant import (
+    MOTOR_LAG_OFF_S,
+    LoopSpeed,
+    _run_once,  # noqa: F401  (the tests time one run of the hover)
+    hover_scenario,
+    hover_throttle,
+    loop_speed,
+    quetzal_trajectory,
+)
 from quetzal.bench.sim_rotorpy import CrossCheck, PeerSpeed, cross_check, rotorpy_speed
 
 __all__ = ["FLIP", "GRAVITY", "MOTOR_LAG_OFF_S", "TARGET_STEPS_PER_S", "LoopSpeed", "PeerSpeed", "CrossCheck",

@@ -9,8 +9,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from quetzal.bench.sim_frames import (FLIP, GRAVITY, attitude_angle, divergence, quat_from_rotorpy, quat_to_rotorpy,
-                                      rotor_sequence, rotorpy_params)
+from quetzal.bench.sim_frames import (
+    FLIP,
+    GRAVITY,
+    attitude_angle,
+    divergence,
+    quat_from_rotorpy,
+    quat_to_rotorpy,
+    rotor_sequence,
+    rotorpy_params,
+)
 from quetzal.bench.sim_plant import _cffi, _vehicle, quetzal_trajectory
 
 

@@ -23,8 +23,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from quetzal.calib.gyro_plateaus import AXES, GyroCalibrationError, GyroRecord, find_plateaus
 from quetzal.calib.gyro_full import FullFit, fit_full
+from quetzal.calib.gyro_plateaus import AXES, GyroCalibrationError, GyroRecord, find_plateaus
 
 __all__ = ["AxisLine", "GyroCalibration", "fit_line", "fit_paper", "calibrate", "apply_calibration",
            "DEG", "MODELS", "DRIFT_MODES"]
@@ -102,8 +102,16 @@ class GyroCalibration:
 def fit_line(x, y) -> tuple[float, float, float, float, float]:
     """Least squares ``y = m x + b`` as the paper does it: the normal equations by Gaussian elimination.
 
-    Returns (m, b, m_se, b_se, residual_rms). The standard errors are the usual
-    s^2 (X'X)^-1 with s^2 = RSS / (n - 2); n must be at least 3.
+    Parameters
+    ----------
+    x, y : array_like, shape (n,)
+        The points, n at least 3, in any consistent units (the paper: rate in deg/s, reading).
+
+    Returns
+    -------
+    tuple of float
+        (m, b, m_se, b_se, residual_rms): slope, intercept, their standard errors (the usual
+        s^2 (X'X)^-1 with s^2 = RSS / (n - 2)) and the RMS residual, in the units of y (m: y per x).
     """
     x, y = np.asarray(x, float), np.asarray(y, float)
     n = len(x)
@@ -121,8 +129,22 @@ def fit_line(x, y) -> tuple[float, float, float, float, float]:
 def fit_paper(plateaus, axes: str = AXES) -> dict[str, AxisLine]:
     """Per axis, ``reading = m rate + b`` on that axis' turning plateaus and the rest plateaus.
 
-    Axes in ``axes`` with no turning plateau are left out of the result.
-    GyroCalibrationError if an axis has fewer than three points.
+    Parameters
+    ----------
+    plateaus : sequence of Plateau
+        From :func:`find_plateaus`, of one or more logs.
+    axes : str
+        The axes to fit, e.g. "xyz"; those with no turning plateau are left out of the result.
+
+    Returns
+    -------
+    dict of str to AxisLine
+        {axis: its line}: m in readings per deg/s, b in readings, with standard errors.
+
+    Raises
+    ------
+    GyroCalibrationError
+        If an axis has fewer than three points.
     """
     out = {}
     for i, axis in enumerate(AXES):
@@ -144,10 +166,23 @@ def fit_paper(plateaus, axes: str = AXES) -> dict[str, AxisLine]:
 
 
 def apply_calibration(cal: GyroCalibration, raw, temp_c=None, force_mps2=None) -> np.ndarray:
-    """Body rates (N, 3) rad/s from readings (N, 3) raw units, as the firmware would apply ``cal``.
+    """Body rates from readings, as the firmware would apply ``cal``.
 
-    ``temp_c`` (N,) and ``force_mps2`` (N, 3) feed the temperature and
-    g-sensitivity terms when the calibration has them (ignored otherwise).
+    Parameters
+    ----------
+    cal : GyroCalibration
+        A fit of :func:`calibrate`.
+    raw : array_like, shape (N, 3)
+        Readings in ``cal.raw_unit`` (ADC counts or deg/s).
+    temp_c : array_like, shape (N,), optional
+        Sensor temperature, deg C, for the bias temperature polynomial (ignored without one).
+    force_mps2 : array_like, shape (N, 3), optional
+        Specific force on the sensor axes, m/s^2, for the g-sensitivity (ignored without one).
+
+    Returns
+    -------
+    numpy.ndarray, shape (N, 3)
+        Body rates, rad/s.
     """
     corrected = np.atleast_2d(np.asarray(raw, float)) - cal.bias
     if cal.g_sensitivity is not None and force_mps2 is not None:
@@ -168,7 +203,38 @@ def calibrate(records, model: str = "full", *, tolerance_dps: float = 0.2, min_d
     its size estimated from the data, possibly zero) or "off" (a constant bias,
     least squares on the plateau means): full model only, see
     :func:`quetzal.calib.gyro_full.fit_full`.
-    GyroCalibrationError (one line) for data that cannot support the fit.
+
+    Parameters
+    ----------
+    records : sequence of GyroRecord
+        The rate-table logs, fitted together (one per axis to calibrate all three).
+    model : {"paper", "full"}
+        The paper's per-axis lines, or scale, cross-axis terms and bias at once.
+    tolerance_dps : float
+        How constant the reference must stay on a plateau, deg/s.
+    min_duration_s : float
+        The shortest plateau, s.
+    settle_s : float
+        Samples dropped at each end of a plateau, s.
+    temp_degree : "auto" or int
+        The bias temperature polynomial's degree, 0..3 (full model).
+    g_sensitivity : {"auto", "on", "off"}
+        Fit the g-sensitivity (full model).
+    min_temp_span_c : float
+        The temperature span, deg C, below which "auto" fits no temperature term.
+    drift : {"auto", "off"}
+        The bias as a random walk, or constant (full model).
+
+    Returns
+    -------
+    GyroCalibration
+        omega = matrix (raw - bias): ``matrix`` (3, 3) rad/s per reading unit, ``bias`` (3,) in
+        readings, with standard errors, the plateaus used and the residuals in deg/s.
+
+    Raises
+    ------
+    GyroCalibrationError
+        (one line) For data that cannot support the fit.
     """
     records = [records] if isinstance(records, GyroRecord) else list(records)
     if model not in MODELS:
@@ -249,7 +315,8 @@ def _full_calibration(fit: FullFit, plateaus, raw_unit, notes) -> GyroCalibratio
     resid = (raw - offset) @ np.linalg.inv(fit.s).T - ref
     resid[~fit.used] = np.nan
     return _result("full", raw_unit, fit.b, fit.b_se, fit.s, fit.s_se, AXES, plateaus, fit.used, resid,
-                   s_cov=fit.s_cov, g_sensitivity=fit.g, g_sensitivity_se=fit.g_se, temp_degree=fit.temp_degree, temp_ref_c=fit.temp_ref_c,
+                   s_cov=fit.s_cov, g_sensitivity=fit.g, g_sensitivity_se=fit.g_se, temp_degree=fit.temp_degree,
+                   temp_ref_c=fit.temp_ref_c,
                    temp_coeffs=fit.temp_coeffs, temp_coeffs_se=fit.temp_coeffs_se, notes=tuple(notes))
 
 

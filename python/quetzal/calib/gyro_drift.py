@@ -170,8 +170,8 @@ def fit_gls(x: np.ndarray, blocks: Blocks) -> GlsFit:
         # it is left to REML.
         white = float(blocks.within[i]) if blocks.within[i] > 0 else None
 
-        def cost(p):
-            return _solve(x, y, blocks, groups, *(unit * p**2), sigma2=white)[0]
+        def cost(p):  # used only in this iteration, so the loop's y and white are the ones meant
+            return _solve(x, y, blocks, groups, *(unit * p**2), sigma2=white)[0]  # noqa: B023
 
         # Square roots of the ratios, not their logs, so that REML can put a variance at exactly zero.
         starts = [np.array(s) for s in ((0.0, 0.0), (1.0, 0.0), (10.0, 0.0), (1.0, 1.0))]

@@ -76,6 +76,34 @@ def fit_full(plateaus, temp_degree="auto", g_sensitivity: str = "auto", min_temp
     ``samples`` (the records) and ``owner`` (each plateau's index into them)
     select the wandering-bias fit on blocks of about ``block_s``; with
     ``samples`` None the bias is constant (and G, if possible, always fitted).
+
+    Parameters
+    ----------
+    plateaus : sequence of Plateau
+        From :func:`~quetzal.calib.gyro_plateaus.find_plateaus`, of one or more logs.
+    temp_degree : "auto" or int
+        The bias temperature polynomial's degree, 0..3.
+    g_sensitivity : {"auto", "on", "off"}
+        Whether to fit the g-sensitivity G (readings per m/s^2).
+    min_temp_span_c : float
+        The temperature span, deg C, below which "auto" fits no temperature term.
+    samples : sequence of GyroRecord, optional
+        The records, for the wandering-bias fit; None: a constant bias.
+    owner : sequence of int, optional
+        Each plateau's index into ``samples``.
+    block_s : float
+        The length of the wandering-bias fit's blocks, s.
+
+    Returns
+    -------
+    FullFit
+        S (3, 3) readings per deg/s, b (3,) readings, G (3, 3) or None, the temperature
+        coefficients, with standard errors, the plateaus used and the degrees of freedom.
+
+    Raises
+    ------
+    GyroCalibrationError
+        When the plateaus cannot determine the model (too few, or orientations that do not span it).
     """
     if g_sensitivity not in ("auto", "on", "off"):
         raise GyroCalibrationError(f"g_sensitivity must be auto, on or off, got {g_sensitivity!r}")

@@ -33,8 +33,22 @@ STANDARD_GRAVITY = 9.80665
 def read_log(path, raw_unit: str = "auto") -> GyroRecord:
     """A CSV or a simulator .npz (by its zip signature), as a :class:`GyroRecord`.
 
-    ``raw_unit``: "auto" (CSV: whole-number readings are counts, others deg/s;
-    .npz: counts), "counts" or "deg/s".
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        A CSV (:func:`read_csv`) or a simulator log.npz of a rate-table run (:func:`read_sim_log`).
+    raw_unit : {"auto", "counts", "deg/s"}
+        "auto": CSV whole-number readings are counts, others deg/s; .npz: counts.
+
+    Returns
+    -------
+    GyroRecord
+        The log, ``t`` (N,) s, ``ref_dps`` and ``raw`` (N, 3).
+
+    Raises
+    ------
+    GyroCalibrationError
+        (one line) For a file that cannot be read as either.
     """
     if is_sim_log(path, raw_unit, error=GyroCalibrationError):
         return read_sim_log(path)
@@ -42,7 +56,25 @@ def read_log(path, raw_unit: str = "auto") -> GyroRecord:
 
 
 def read_csv(path, raw_unit: str = "auto") -> GyroRecord:
-    """Reads the CSV format of the module docstring; GyroCalibrationError (one line) on any problem."""
+    """Reads the CSV format of the module docstring.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The CSV: t (s), ref_x..z (deg/s), raw_x..z, optional temp_c and acc_x..z.
+    raw_unit : {"auto", "counts", "deg/s"}
+        The readings' unit; "auto": whole numbers are counts, others deg/s.
+
+    Returns
+    -------
+    GyroRecord
+        The log, ``t`` (N,) s, ``ref_dps`` and ``raw`` (N, 3).
+
+    Raises
+    ------
+    GyroCalibrationError
+        (one line) On any problem: a missing column, a bad cell, times not increasing.
+    """
     col, _rows = read_table(path, REQUIRED_COLUMNS, groups=(ACC_COLUMNS,), optional=("temp_c",),
                             error=GyroCalibrationError)
     raw = np.stack([col[f"raw_{a}"] for a in "xyz"], axis=1)
@@ -63,6 +95,22 @@ def read_sim_log(path) -> GyroRecord:
     The specific force is gravity along the table axis (held vertical, pointing
     up), and the temperature follows the scenario's ``temperature_c`` and its
     ``temperature`` commands; the rails are 0 and the ADC's full scale.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The log.npz that ``quetzal sim`` wrote for a rate-table scenario.
+
+    Returns
+    -------
+    GyroRecord
+        ``t`` (N,) s, ``ref_dps`` (N, 3) deg/s, ``raw`` (N, 3) counts, ``temp_c`` (N,) deg C,
+        ``force_mps2`` (N, 3) m/s^2.
+
+    Raises
+    ------
+    GyroCalibrationError
+        (one line) For a log that is not of a rate-table run, or cannot be read.
     """
     log, sc = load_sim_log(path, error=GyroCalibrationError)
     if log.mount != "rate_table":
@@ -83,7 +131,26 @@ def read_sim_log(path) -> GyroRecord:
 
 def calibration_document(cal: GyroCalibration, records, *, sensor_id: str = "", settings: dict | None = None,
                          date: str | None = None) -> dict:
-    """The calibration as the JSON document of docs/calibration.md (NaN as null)."""
+    """The calibration as the JSON document of docs/calibration.md (NaN as null).
+
+    Parameters
+    ----------
+    cal : GyroCalibration
+        The fit.
+    records : sequence of GyroRecord
+        The logs it was fitted to (their sources and sizes go into the document).
+    sensor_id : str
+        The sensor's identifier, stored as given.
+    settings : dict, optional
+        The plateau and model settings used, stored as given.
+    date : str, optional
+        ISO date of the calibration; None: today.
+
+    Returns
+    -------
+    dict
+        JSON-ready: plain floats (10 significant digits), lists and None for NaN.
+    """
     lines = [{"axis": ln.axis, "m": ln.m, "b": ln.b, "m_se": ln.m_se, "b_se": ln.b_se, "gain": ln.gain,
               "points": len(ln.rates_dps), "residual_rms": ln.residual_rms} for ln in cal.lines]
     plateaus = [{"source": p.source, "t_start_s": p.t_start_s, "t_end_s": p.t_end_s, "samples": p.samples,

@@ -70,7 +70,8 @@ class GyroRecord:
         if self.force_mps2 is not None:
             put("force_mps2", _frozen(self.force_mps2, (n, 3), "the specific force", self.source))
         if self.raw_unit not in RAW_UNITS:
-            raise GyroCalibrationError(f"{self.source}: raw unit {self.raw_unit!r} is not one of {', '.join(RAW_UNITS)}")
+            raise GyroCalibrationError(f"{self.source}: raw unit {self.raw_unit!r} is not one of "
+                                       f"{', '.join(RAW_UNITS)}")
         bad = np.flatnonzero(np.diff(self.t) <= 0)
         if len(bad):
             k = int(bad[0]) + 1
@@ -136,6 +137,23 @@ def find_plateaus(record: GyroRecord, tolerance_dps: float = 0.2, min_duration_s
     every axis, broken also at a gap longer than 5 median sample intervals; it is
     a plateau if it lasts at least ``min_duration_s``, and keeps the samples more
     than ``settle_s`` from either end (at least two).
+
+    Parameters
+    ----------
+    record : GyroRecord
+        One log.
+    tolerance_dps : float
+        How far the reference may move from a segment's first sample, deg/s.
+    min_duration_s : float
+        The shortest plateau, s.
+    settle_s : float
+        Samples dropped at each end, s.
+
+    Returns
+    -------
+    tuple of Plateau
+        In time order: each one's span (s), mean reference rate (3,) deg/s, mean reading (3,)
+        in raw units and its scatter, kind ("rest", the turning axis, or "mixed") and saturation.
     """
     for name, value, low in (("tolerance", tolerance_dps, 0.0), ("minimum plateau duration", min_duration_s, 0.0),
                              ("settling margin", settle_s, -1e-300)):

@@ -10,8 +10,19 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from quetzal.calib.motor_fits import (DUTY_DECIMALS, PolyFit, SquareLaw, ThrustCurve, detect_saturation, fit_poly,
-                                      fit_square_law, fit_thrust_curve, levels, solve_poly, start_duty)
+from quetzal.calib.motor_fits import (
+    DUTY_DECIMALS,
+    PolyFit,
+    SquareLaw,
+    ThrustCurve,
+    detect_saturation,
+    fit_poly,
+    fit_square_law,
+    fit_thrust_curve,
+    levels,
+    solve_poly,
+    start_duty,
+)
 from quetzal.calib.motor_steps import StepFit, steady_from_log
 
 GRAVITY = 9.80665            # m/s², standard gravity (as the simulator)

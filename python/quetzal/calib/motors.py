@@ -21,8 +21,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from quetzal.calib.motor_analysis import (GRAVITY, PAPER_KV_RPM_PER_V, RPM_TO_RAD_S, MotorDataError,  # noqa: F401
-                                          MotorResult, MotorSeries, Settings, analyse_motor)
+from quetzal.calib.motor_analysis import (  # noqa: F401
+    GRAVITY,
+    PAPER_KV_RPM_PER_V,
+    RPM_TO_RAD_S,
+    MotorDataError,
+    MotorResult,
+    MotorSeries,
+    Settings,
+    analyse_motor,
+)
 from quetzal.calib.motor_fits import PolyFit, SquareLaw, ThrustCurve
 from quetzal.calib.motor_steps import StepFit
 

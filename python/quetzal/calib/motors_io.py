@@ -17,8 +17,15 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from quetzal.calib.motor_fits import holds
-from quetzal.calib.motors import (PAPER_KV_RPM_PER_V, RPM_TO_RAD_S, MotorDataError, MotorSeries, MotorsReport,
-                                  Table2Derived, derive_table2)
+from quetzal.calib.motors import (
+    PAPER_KV_RPM_PER_V,
+    RPM_TO_RAD_S,
+    MotorDataError,
+    MotorSeries,
+    MotorsReport,
+    Table2Derived,
+    derive_table2,
+)
 
 GRAMS_TO_N = 9.80665e-3
 # Alternative spellings of one quantity: giving two of them is a units mix-up.

@@ -24,12 +24,29 @@ The parts: :mod:`quetzal.calib.noise_allan` (the deviation and its interval),
 
 from __future__ import annotations
 
-from quetzal.calib.noise_allan import (MIN_SAMPLES, ONE_SIGMA, AllanDeviation, NoiseInputError,  # noqa: F401
-                                       allan_deviation, cluster_sizes, edf_oadev, overlapping_adev)
+from quetzal.calib.noise_allan import (  # noqa: F401
+                                       MIN_SAMPLES,
+                                       ONE_SIGMA,
+                                       AllanDeviation,
+                                       NoiseInputError,
+                                       allan_deviation,
+                                       cluster_sizes,
+                                       edf_oadev,
+                                       overlapping_adev,
+)
 from quetzal.calib.noise_report import figure, in_units, kalibr_yaml, unit_labels
-from quetzal.calib.noise_terms import (FLICKER_FACTOR, MIN_RUN, MIN_SHARE, RW_MIN_M,  # noqa: F401
-                                       SLOPE_TOLERANCE, AxisNoise, BiasInstability, SlopeFit, analyse_axis,
-                                       resolution)
+from quetzal.calib.noise_terms import (  # noqa: F401
+                                       FLICKER_FACTOR,
+                                       MIN_RUN,
+                                       MIN_SHARE,
+                                       RW_MIN_M,
+                                       SLOPE_TOLERANCE,
+                                       AxisNoise,
+                                       BiasInstability,
+                                       SlopeFit,
+                                       analyse_axis,
+                                       resolution,
+)
 
 __all__ = ["NoiseInputError", "AllanDeviation", "SlopeFit", "BiasInstability", "AxisNoise", "cluster_sizes",
            "overlapping_adev", "edf_oadev", "allan_deviation", "analyse_axis", "in_units", "unit_labels",

@@ -195,7 +195,8 @@ def ahrs_from_latency(doc: dict, estimator_rate_hz: float, what: str = "latency"
         raise ParamsError(f"the estimator rate must be a positive number of Hz, got {estimator_rate_hz!r}")
     value = latency_setting(float(delay), estimator_rate_hz)
     return {"latency_s": _g(value)}, [f"ahrs: latency_s {1e3 * value:.3f} ms: the gyro's measured delay "
-                                      f"{1e3 * delay:.3f} ms less half the estimator's period at {estimator_rate_hz:g} Hz"]
+                                      f"{1e3 * delay:.3f} ms less half the estimator's period at "
+                                      f"{estimator_rate_hz:g} Hz"]
 
 
 def params_document(cal: dict, chain: Chain, motors: dict | None = None, sources: dict | None = None,
@@ -218,10 +219,12 @@ def params_document(cal: dict, chain: Chain, motors: dict | None = None, sources
     if acc is not None:
         ac = acc_chain or default_acc_chain()
         a_matrix, a_bias = acc_in_readings(acc, ac, (sources or {}).get("acc", "accelerometer"))
-        firmware["acc"] = {"cal_matrix": [[_g(v) for v in row] for row in a_matrix], "cal_bias": [_g(v) for v in a_bias]}
+        firmware["acc"] = {"cal_matrix": [[_g(v) for v in row] for row in a_matrix],
+                           "cal_bias": [_g(v) for v in a_bias]}
         if acc.get("raw_unit") == "counts":
             firmware["acc"].update(adc_vref_v=ac.adc_vref_v, adc_full_scale=ac.adc_full_scale,
-                                   zero_rate_v=list(ac.zero_rate_v), sensitivity_v_per_unit=list(ac.sensitivity_v_per_unit))
+                                   zero_rate_v=list(ac.zero_rate_v),
+                                   sensitivity_v_per_unit=list(ac.sensitivity_v_per_unit))
         notes.append(f"acc: the {acc.get('model', '?')} fit, cal_matrix in m/s^2 per reading unit")
     if latency is not None:
         if estimator_rate_hz is None:
@@ -247,7 +250,8 @@ def firmware_sections(doc: dict, what: str = "params") -> dict:
     """The {'gyro': {...}, 'esc': {...}, 'acc': {...}, 'ahrs': {...}} overrides of a parameter file, checked
     for shape only."""
     if not isinstance(doc, dict) or doc.get("kind") != "firmware_params":
-        raise ParamsError(f"{what}: not a firmware parameter file (kind must be 'firmware_params', from quetzal params)")
+        raise ParamsError(f"{what}: not a firmware parameter file "
+                          "(kind must be 'firmware_params', from quetzal params)")
     if doc.get("format_version") != FORMAT_VERSION:
         raise ParamsError(f"{what}: format_version must be {FORMAT_VERSION}, got {doc.get('format_version')!r}")
     fw = doc.get("firmware")

@@ -194,7 +194,8 @@ def _run_bench_attitude_budget(args) -> int:
     try:
         trials = [broad.load_trial(f) for f in broad.find_trials(args.data)]
         result = attitude_budget.run(
-            trials, data=args.data, progress=lambda name: print(f"quetzal bench attitude-budget: {name}", file=sys.stderr))
+            trials, data=args.data,
+            progress=lambda name: print(f"quetzal bench attitude-budget: {name}", file=sys.stderr))
     except broad.BroadError as exc:
         raise UsageError(str(exc)) from None
     _report(result, attitude_budget.format_result, args.json)

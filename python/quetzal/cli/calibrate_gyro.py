@@ -95,11 +95,12 @@ def summary_text(cal, n_logs: int) -> str:
     per = "count" if unit == "counts" else unit
     out.append(text_table(
         ["source", "t from s", "to s", "n", "kind", "ref x y z deg/s", f"raw mean x y z {unit}", "residual deg/s"],
-        [[Path(p.source).name, f"{p.t_start_s:.1f}", f"{p.t_end_s:.1f}", p.samples, p.kind + ("*" if p.saturated else ""),
-          f3(p.ref_dps, 2), f3(p.raw_mean, 3), f3(r, 3) if u else "-"]
+        [[Path(p.source).name, f"{p.t_start_s:.1f}", f"{p.t_end_s:.1f}", p.samples,
+          p.kind + ("*" if p.saturated else ""), f3(p.ref_dps, 2), f3(p.raw_mean, 3), f3(r, 3) if u else "-"]
          for p, u, r in zip(cal.plateaus, cal.used, cal.residuals_dps)]))
     if cal.lines:
-        out += ["", "The paper's fit reading = m rate + b (1.10)-(1.12), corrected rate = (reading - b) / m (1.13)-(1.15)"]
+        out += ["", "The paper's fit reading = m rate + b (1.10)-(1.12), "
+                    "corrected rate = (reading - b) / m (1.13)-(1.15)"]
         out.append(text_table(["axis", "m", "+-", "b", "+-", "gain 1/m", "points"],
                               [[ln.axis, f"{ln.m:.5f}", f"{ln.m_se:.5f}", f"{ln.b:+.4f}", f"{ln.b_se:.4f}",
                                 f"{ln.gain:.5f}", len(ln.rates_dps)] for ln in cal.lines]))

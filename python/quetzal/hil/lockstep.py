@@ -201,7 +201,8 @@ def _loop(board: QemuBoard, hil, ground: GroundStation, ticks: int, corrupt: set
                     chunk = None
                 if not chunk:
                     if chunk is not None or tries >= MAX_TRIES:
-                        raise HilError(f"tick {k}: the board stopped answering (QEMU: {board.boot_line or 'no boot line'})")
+                        raise HilError(f"tick {k}: the board stopped answering "
+                                       f"(QEMU: {board.boot_line or 'no boot line'})")
                     tries, resent = tries + 1, resent + 1
                     board.hil.sendall(frame)
                     continue

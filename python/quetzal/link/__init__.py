@@ -22,10 +22,31 @@ __all__ = ["open_link", "Link", "LinkUrl", "parse_url", "read_key_file", "LinkEr
 
 def open_link(url: str, *, signing_key: bytes | None = None, tlog=None, heartbeat_hz: float = 1.0,
               source_system: int = GCS_SYSTEM_ID, source_component: int = GCS_COMPONENT_ID) -> Link:
-    """Opens and starts a link; :class:`LinkError` (one line) when the URL or the port is wrong.
+    """Opens and starts a link.
 
-    ``udp:HOST:PORT`` binds and replies to the sender, ``udpout:HOST:PORT`` sends there,
-    ``serial:DEVICE:BAUD`` opens a serial port. ``tlog``: a path to record to from the start.
+    Parameters
+    ----------
+    url : str
+        ``udp:HOST:PORT`` binds and replies to the sender, ``udpout:HOST:PORT`` sends there,
+        ``serial:DEVICE:BAUD`` opens a serial port.
+    signing_key : bytes, optional
+        A 32-byte MAVLink 2 signing key (:func:`read_key_file`); None: unsigned.
+    tlog : str or pathlib.Path, optional
+        A .tlog to record the session to from the start.
+    heartbeat_hz : float
+        The ground station's HEARTBEAT rate, Hz (0: none).
+    source_system, source_component : int
+        The MAVLink ids the link sends as.
+
+    Returns
+    -------
+    Link
+        Started: its reader thread runs and it sends heartbeats; close it when done.
+
+    Raises
+    ------
+    LinkError
+        (one line) When the URL or the port is wrong.
     """
     from quetzal.link.mav import mavutil
 

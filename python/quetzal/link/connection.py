@@ -66,7 +66,23 @@ class Subscription:
 
 
 def read_key_file(path: str | Path) -> bytes:
-    """A MAVLink 2 signing key file: 64 hex characters (whitespace ignored) -> 32 bytes."""
+    """A MAVLink 2 signing key file.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        A file of 64 hex characters (whitespace ignored).
+
+    Returns
+    -------
+    bytes
+        The 32-byte key.
+
+    Raises
+    ------
+    LinkError
+        (one line) For a file that cannot be read or does not hold 64 hex characters.
+    """
     try:
         text = Path(path).read_text(encoding="ascii").strip()
     except (OSError, UnicodeDecodeError) as exc:

@@ -55,7 +55,23 @@ def _port(text: str, url: str) -> int:
 
 
 def parse_url(url: str) -> LinkUrl:
-    """Parses a link URL; :class:`LinkError` with a one-line message when it is not one."""
+    """Parses a link URL.
+
+    Parameters
+    ----------
+    url : str
+        ``udp:HOST:PORT``, ``udpout:HOST:PORT`` or ``serial:DEVICE:BAUD`` (a standard baud rate).
+
+    Returns
+    -------
+    LinkUrl
+        The kind, host and port, or device and baud rate.
+
+    Raises
+    ------
+    LinkError
+        With a one-line message, when it is not one.
+    """
     if not isinstance(url, str) or ":" not in url:
         raise LinkError(f"{url!r} is not a link URL (expected {_FORMS})")
     scheme, rest = url.split(":", 1)

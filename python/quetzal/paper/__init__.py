@@ -14,12 +14,37 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from quetzal.paper.printed import (AXES, CAL_FULL_SCALE_DEG_S, PAPER_FIT_B, PAPER_FIT_M, PAPER_KV_RPM_PER_V,
-                                   PAPER_MASS_KG, PRINTED_GAIN, PRINTED_OFFSET, ROUNDING_TOL, TABLE2_PRINTED,
-                                   CalibrationRow, Comparison, HoverCheck, Table2Row, calibration_table, compare,
-                                   hover_check, table2)
-from quetzal.paper.runs import (ANGLE_OF_AXIS, AngleTrace, AxisSweep, Plateau, RampHoldRun, RateStepRun,
-                                calibration_sweep, ramp_hold_run, rate_step_run)
+from quetzal.paper.printed import (
+    AXES,
+    CAL_FULL_SCALE_DEG_S,
+    PAPER_FIT_B,
+    PAPER_FIT_M,
+    PAPER_KV_RPM_PER_V,
+    PAPER_MASS_KG,
+    PRINTED_GAIN,
+    PRINTED_OFFSET,
+    ROUNDING_TOL,
+    TABLE2_PRINTED,
+    CalibrationRow,
+    Comparison,
+    HoverCheck,
+    Table2Row,
+    calibration_table,
+    compare,
+    hover_check,
+    table2,
+)
+from quetzal.paper.runs import (
+    ANGLE_OF_AXIS,
+    AngleTrace,
+    AxisSweep,
+    Plateau,
+    RampHoldRun,
+    RateStepRun,
+    calibration_sweep,
+    ramp_hold_run,
+    rate_step_run,
+)
 from quetzal.paper.sensor import SensorModel, convert_counts, gyro_settings, integrate_paper, synth_counts
 
 __all__ = ["AXES", "ANGLE_OF_AXIS", "CAL_FULL_SCALE_DEG_S", "PAPER_FIT_B", "PAPER_FIT_M", "PAPER_KV_RPM_PER_V",

@@ -175,8 +175,8 @@ def calibration_sweep(model: SensorModel = SensorModel(), samples_per_step: int 
         reading, rate_fit = convert_counts(counts, fitted)
         rate_printed = convert_counts(counts, printed)[1]
 
-        def per_step(x):
-            return x[:, i].astype(np.float64).reshape(len(rates), samples_per_step).mean(axis=1)
+        def per_step(x):  # used only in this iteration
+            return x[:, i].astype(np.float64).reshape(len(rates), samples_per_step).mean(axis=1)  # noqa: B023
 
         m_fit, b_fit = np.polyfit(true[:, i], reading[:, i], 1)
         r, c, p = per_step(reading), np.degrees(per_step(rate_fit)), np.degrees(per_step(rate_printed))

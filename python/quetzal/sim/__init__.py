@@ -15,8 +15,8 @@ from quetzal.sim.log import FIELDS, Log
 from quetzal.sim.scenario import Command, Firmware, Mount, Scenario, Sensors, load_scenario, parse_scenario
 from quetzal.sim.schema import ScenarioError
 
-__all__ = ["ScenarioError", "RunTooLarge", "Limits", "Scenario", "Mount", "Sensors", "Firmware", "Command", "load_scenario",
-           "parse_scenario", "run", "summarize", "Summary", "Log", "FIELDS"]
+__all__ = ["ScenarioError", "RunTooLarge", "Limits", "Scenario", "Mount", "Sensors", "Firmware", "Command",
+           "load_scenario", "parse_scenario", "run", "summarize", "Summary", "Log", "FIELDS"]
 
 
 def __getattr__(name):

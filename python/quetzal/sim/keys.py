@@ -97,8 +97,9 @@ MOUNT_KEY_KINDS = {
     "gimbal": ("pivot_ned_m", "com_from_pivot_body_m", "friction_viscous_nm_per_rads", "friction_dry_nm",
                "roll_limit_rad", "pitch_limit_rad", "yaw_limit_rad"),
     "tether": ("anchor_ned_m", "tether_length_m", "tether_stiffness_n_per_m", "tether_damping_n_s_per_m"),
-    "rate_table": ("pivot_ned_m", "table_axis_body", "table_inertia_kgm2", "table_motor_kt", "table_motor_resistance_ohm",
-                   "table_friction_nm_per_rads", "table_supply_v", "table_kp", "table_ki", "table_kd"),
+    "rate_table": ("pivot_ned_m", "table_axis_body", "table_inertia_kgm2", "table_motor_kt",
+                   "table_motor_resistance_ohm", "table_friction_nm_per_rads", "table_supply_v", "table_kp",
+                   "table_ki", "table_kd"),
     "free": (),
 }
 TABLE_AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0),

@@ -17,7 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["Log", "FIELDS", "Field", "FLAG_NAMES", "true_attitude", "attitude_error", "quat_mul", "atomic_file", "temp_beside"]
+__all__ = ["Log", "FIELDS", "Field", "FLAG_NAMES", "true_attitude", "attitude_error", "quat_mul", "atomic_file",
+           "temp_beside"]
 
 FORMAT_VERSION = 2  # 2 added the supervisor's fields (sup_events, failsafe, refused_check, flight_mode)
 # What a version-1 log reads as for the fields it lacks: nothing happened, OPEN_LOOP.

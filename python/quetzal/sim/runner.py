@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -40,6 +39,24 @@ def run(scenario: Scenario | str | Path, limits: Limits | None = None, *, plots:
     Before anything is allocated the run's memory and step count are estimated
     (:func:`quetzal.sim.budget.estimate`; ``plots``: also the memory to draw every row) and
     checked against ``limits`` (default: :meth:`Limits.from_environment`).
+
+    Parameters
+    ----------
+    scenario : Scenario, str or pathlib.Path
+        The scenario, or the path of its TOML file.
+    limits : Limits, optional
+        The memory and step limits; None: :meth:`Limits.from_environment`.
+    plots : bool
+        Count the memory to draw every row into the estimate (the command line plots the run).
+    chunk_ticks : int, optional
+        Firmware ticks per ``qs_run_advance`` call; None: up to :data:`CHUNK_STEPS`.
+
+    Returns
+    -------
+    Log
+        The run's arrays, one row per log sample (``scenario.log_rate_hz``), SI units: e.g.
+        ``t`` (N,) s, ``q`` and ``q_est`` (N, 4) true and estimated attitude, ``motor_w`` (N, 4)
+        rad/s, ``esc_duty`` (N, 4), ``vbat`` (N,) V (:data:`FIELDS` lists them all).
 
     Raises
     ------
@@ -116,7 +133,20 @@ class Summary:
 
 
 def summarize(log: Log) -> Summary:
-    """Attitude error is the firmware estimate against the true attitude relative to the start."""
+    """A run in a few numbers; the attitude error is the firmware estimate against the true attitude
+    relative to the start.
+
+    Parameters
+    ----------
+    log : Log
+        A run's log, as :func:`run` returns it.
+
+    Returns
+    -------
+    Summary
+        Duration, rows, wall time, attitude error (final, max) in deg, battery minimum voltage and
+        maximum current, state of charge, top motor speed; the units are in the field names.
+    """
     duration = float(log.t[-1] - log.t[0]) if len(log) else 0.0
     error = np.degrees(attitude_error(log)) if len(log) else np.zeros(1)
     step = duration / (len(log) - 1) if len(log) > 1 else 0.0

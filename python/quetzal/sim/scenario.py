@@ -128,7 +128,25 @@ def read_scenario_file(path) -> tuple[str, dict]:
 
 
 def load_scenario(path) -> Scenario:
-    """Reads and checks a scenario file; ScenarioError (a ValueError) on any problem."""
+    """Reads and checks a scenario file.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        A TOML scenario file (docs/scenarios.md); without a [scenario] name, the scenario is
+        called after the file's stem.
+
+    Returns
+    -------
+    Scenario
+        The checked scenario, SI units throughout, with the file's text.
+
+    Raises
+    ------
+    ScenarioError
+        (a ValueError) On any problem: an unreadable file, bad TOML, an unknown key, a value
+        out of range; one line naming the file and the key.
+    """
     text, data = read_scenario_file(path)
     return parse_scenario(data, str(path), text=text, default_name=Path(path).stem)
 
@@ -137,8 +155,26 @@ def parse_scenario(data: dict, source: str = "scenario", text: str | None = None
                    default_name: str | None = None) -> Scenario:
     """Checks a scenario already read into a dict (as tomllib returns it).
 
-    ``source`` names it in error messages; without a [scenario] name, the scenario
-    is called ``default_name``, or else the stem of ``source``.
+    Parameters
+    ----------
+    data : dict
+        The scenario's sections as tomllib returns them (docs/scenarios.md).
+    source : str
+        What names the scenario in error messages (a file path, usually).
+    text : str, optional
+        The file's TOML, kept as :attr:`Scenario.text`; None: the JSON of ``data``.
+    default_name : str, optional
+        The name when the [scenario] table has none; None: the stem of ``source``.
+
+    Returns
+    -------
+    Scenario
+        The checked scenario.
+
+    Raises
+    ------
+    ScenarioError
+        (a ValueError) For an unknown section or key, or a bad value; one line naming the key.
     """
     try:
         return _parse(data, source, text, name_from_stem(default_name or Path(source).stem))
@@ -170,7 +206,8 @@ def _parse(data, source, text, default_name) -> Scenario:
     firmware = _firmware(data.get("firmware", {}))
     log_rate = top.get("log_rate_hz", firmware.rate_hz)
     if log_rate > firmware.rate_hz:
-        raise Bad("scenario.log_rate_hz", f"must not exceed the firmware rate_hz {firmware.rate_hz:g}, got {log_rate:g}")
+        raise Bad("scenario.log_rate_hz",
+                  f"must not exceed the firmware rate_hz {firmware.rate_hz:g}, got {log_rate:g}")
     sensors = data.get("sensors", {})
     imu = section(sensors, "sensors", K.IMU, extra=("gyro", "acc"))
     return Scenario(
@@ -186,7 +223,8 @@ def _parse(data, source, text, default_name) -> Scenario:
 
 
 def _firmware(data) -> Firmware:
-    top = section(data, "firmware", K.FIRMWARE, extra=("attitude", "esc", "gyro", "acc", "ahrs", "control", "supervisor"))
+    top = section(data, "firmware", K.FIRMWARE,
+                  extra=("attitude", "esc", "gyro", "acc", "ahrs", "control", "supervisor"))
     gyro = section(data.get("gyro", {}), "firmware.gyro", K.GYRO)
     if ("m" in gyro) != ("b" in gyro):
         raise Bad("firmware.gyro." + ("b" if "m" in gyro else "m"), "the paper's fit needs both m and b")

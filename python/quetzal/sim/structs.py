@@ -128,8 +128,10 @@ def firmware_settings(sc: Scenario):
               ("firmware.acc", lib.qz_gyro_check_settings, "QzGyroSettings *", s.acc),
               ("firmware.esc", lib.qz_esc_check_settings, "QzEscSettings *", s.esc),
               ("firmware.control", lib.qz_control_check_settings, "QzControlSettings *", s.control))
-    if lib.qz_supervisor_init(ffi.new("QzSupervisor *"), ffi.new("QzSupervisorSettings *", s.supervisor)) != lib.QZ_OK:
-        raise ScenarioError(sc.source, "firmware.supervisor", "the supervisor refuses these settings; see docs/safety.md")
+    supervisor = ffi.new("QzSupervisorSettings *", s.supervisor)
+    if lib.qz_supervisor_init(ffi.new("QzSupervisor *"), supervisor) != lib.QZ_OK:
+        raise ScenarioError(sc.source, "firmware.supervisor",
+                            "the supervisor refuses these settings; see docs/safety.md")
     for where, check, ctype, value in checks:
         if check(ffi.new(ctype, value)) != lib.QZ_OK:
             raise ScenarioError(sc.source, where, f"the firmware refuses these settings ({check.__name__}); "
@@ -176,7 +178,8 @@ def commands(sc: Scenario, vehicle) -> list[tuple]:
         if undo is not None and c.duration_s is not None:
             rows.append(((c.t_s + c.duration_s, 0, order), kind, index, undo, 0.0))
     rows.sort(key=lambda r: r[0])
-    return [(key[0], kind, index, (value + [0.0, 0.0, 0.0])[:3], duration) for key, kind, index, value, duration in rows]
+    return [(key[0], kind, index, (value + [0.0, 0.0, 0.0])[:3], duration)
+            for key, kind, index, value, duration in rows]
 
 
 def build(sc: Scenario) -> Built:

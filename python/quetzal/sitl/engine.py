@@ -62,7 +62,8 @@ class Engine:
             if len(signing_key) != 32:
                 raise SitlError("the signing key must be 32 bytes")
             self._key = ffi.new("uint8_t[32]", signing_key)
-            if lib.qz_node_set_signing_key(ffi.addressof(self.sitl.node), self._key, _signing_epoch_10us()) != lib.QZ_OK:
+            node = ffi.addressof(self.sitl.node)
+            if lib.qz_node_set_signing_key(node, self._key, _signing_epoch_10us()) != lib.QZ_OK:
                 raise SitlError("the signing key is a placeholder (all 32 bytes the same), not a secret")
         self._tx = ffi.new("uint8_t[]", TX_CAPACITY)
         self._tx_len = ffi.new("size_t *")
