@@ -4,7 +4,10 @@
  * protocol in qz_node_params.c, what follows qz_step in qz_node_outputs.c, and everything sent in
  * qz_node_tx.c and qz_node_telemetry.c.
  */
-#include "qz_node_priv.h"
+#include "qz_node_params.h"
+#include "qz_node_report.h"
+#include "qz_node_rx.h"
+#include "qz_node_tx.h"
 
 #include <math.h>
 #include <string.h>
@@ -211,14 +214,3 @@ QzStatus qz_node_step(QzNode *node, const QzNodeInputs *in, QzNodeOutputs *out)
     out->tx_len = tx.len;
     return status;
 }
-
-uint8_t qz_node_system_status(const QzNode *node, const QzNodeOutputs *out)
-{
-    if (!out->vehicle.armed) {
-        return MAV_STATE_STANDBY;
-    }
-    uint32_t faults = QZ_VEHICLE_GYRO_SATURATED | QZ_VEHICLE_ACC_SATURATED | QZ_VEHICLE_ATTITUDE_SINGULAR;
-    return (!out->link_ok || (node->last_flags & faults) != 0u) ? MAV_STATE_CRITICAL : MAV_STATE_ACTIVE;
-}
-
-bool qz_node_link_ok(const QzNode *node, uint64_t time_us) { return link_ok(node, time_us); }

@@ -3,16 +3,12 @@
  * Arm/disarm and kill, the motor test, the gyro and board-level calibrations at rest, message
  * requests.
  */
-#include "qz_node_priv.h"
+#include "qz_node_commands.h"
+#include "qz_node_calibration.h"
+#include "qz_node_params.h"
+#include "qz_node_telemetry.h"
 
 #include <math.h>
-
-void qz_node_ack(QzNode *n, uint16_t command, uint8_t result, uint8_t progress, uint8_t system,
-                 uint8_t component)
-{
-    QzReply r = {QZ_REPLY_ACK, system, component, result, progress, 0u, command};
-    qz_link_reply(qz_node_link(n), &r);
-}
 
 static void say(QzNode *n, uint8_t severity, const char *text) { qz_link_text(qz_node_link(n), severity, text); }
 
@@ -21,7 +17,8 @@ static void ack(QzNode *n, const QzCommand *c, uint8_t result)
     qz_node_ack(n, c->command, result, 0u, c->source_system, c->source_component);
 }
 
-void qz_node_kill(QzNode *n, const char *why)
+/* Stops the motors at once (disarm, no motor test, no calibration, throttle 0), saying why. */
+static void kill_motors(QzNode *n, const char *why)
 {
     n->arm_request = false;
     n->throttle = 0.0f;
@@ -39,7 +36,7 @@ static void arm_disarm(QzNode *n, const QzCommand *c, uint64_t time_us)
     bool force = c->param[1] == QZ_ARM_FORCE_MAGIC;
     if (!(c->param[0] > 0.5f)) {
         if (force) {
-            qz_node_kill(n, "Kill: forced disarm");
+            kill_motors(n, "Kill: forced disarm");
         }
         n->arm_request = false;
         ack(n, c, MAV_RESULT_ACCEPTED);
@@ -256,7 +253,7 @@ void qz_node_command(QzNode *n, const QzCommand *c, uint64_t time_us)
     case MAV_CMD_COMPONENT_ARM_DISARM: arm_disarm(n, c, time_us); break;
     case MAV_CMD_DO_FLIGHTTERMINATION:
         if (c->param[0] > 0.5f) {
-            qz_node_kill(n, "Kill: flight termination");
+            kill_motors(n, "Kill: flight termination");
         }
         ack(n, c, MAV_RESULT_ACCEPTED);
         break;

@@ -6,16 +6,9 @@
  * is ever live. Vehicle settings change only while disarmed (the vehicle is re-initialised with
  * them, which restarts the estimator); link settings (failsafe, rates) change at any time.
  */
-#include "qz_node_priv.h"
+#include "qz_node_params.h"
 
 #include <string.h>
-
-static bool for_us(const QzNode *n, uint8_t target_system, uint8_t target_component)
-{
-    uint8_t self = qz_link_cstate(&n->link)->system_id;
-    return (target_system == 0u || target_system == self) &&
-           (target_component == MAV_COMP_ID_ALL || target_component == QZ_COMPONENT_ID);
-}
 
 static bool is_link_param(const QzParamInfo *info) { return strncmp(info->path, "link.", 5) == 0; }
 
@@ -135,7 +128,7 @@ void qz_node_param_request_list(QzNode *n, const mavlink_message_t *msg)
 {
     mavlink_param_request_list_t m;
     mavlink_msg_param_request_list_decode(msg, &m);
-    if (!for_us(n, m.target_system, m.target_component)) {
+    if (!qz_node_for_us(n, m.target_system, m.target_component)) {
         return;
     }
     /* Streamed by qz_node_tx.c from index 0 as room allows; a new request restarts it. */
@@ -158,7 +151,7 @@ void qz_node_param_request_read(QzNode *n, const mavlink_message_t *msg)
 {
     mavlink_param_request_read_t m;
     mavlink_msg_param_request_read_decode(msg, &m);
-    if (!for_us(n, m.target_system, m.target_component)) {
+    if (!qz_node_for_us(n, m.target_system, m.target_component)) {
         return;
     }
     int index = m.param_index >= 0 ? m.param_index : find(m.param_id);
@@ -171,7 +164,7 @@ void qz_node_param_set(QzNode *n, const mavlink_message_t *msg, bool authenticat
 {
     mavlink_param_set_t m;
     mavlink_msg_param_set_decode(msg, &m);
-    if (!for_us(n, m.target_system, m.target_component)) {
+    if (!qz_node_for_us(n, m.target_system, m.target_component)) {
         return;
     }
     int index = find(m.param_id);

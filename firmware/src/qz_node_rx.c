@@ -6,37 +6,14 @@
  * the mission count, FTP) are answered either way. An unsigned ground heartbeat is not rejected
  * but does not keep the link alive either, so it cannot hold off the failsafe.
  */
-#include "qz_node_priv.h"
+#include "qz_node_rx.h"
+#include "qz_node_commands.h"
+#include "qz_node_params.h"
 
 #include <string.h>
 
 /* MAVLink FTP payload header offsets (mavlink.io services/ftp). */
 enum { FTP_SEQ = 0, FTP_SESSION = 2, FTP_OPCODE = 3, FTP_SIZE = 4, FTP_REQ_OPCODE = 5, FTP_DATA = 12 };
-
-static bool for_us(const QzNode *n, uint8_t target_system, uint8_t target_component)
-{
-    uint8_t self = qz_link_cstate(&n->link)->system_id;
-    return (target_system == 0u || target_system == self) &&
-           (target_component == MAV_COMP_ID_ALL || target_component == QZ_COMPONENT_ID);
-}
-
-/* Counted always; said at most every 5 s, so a flood of them cannot flood the downlink. */
-void qz_node_reject_unsigned(QzNode *n, const char *what, uint64_t time_us)
-{
-    QzLinkState *l = qz_node_link(n);
-    l->stats.rx_rejected_unsigned++;
-    if (l->unsigned_noticed && time_us - l->unsigned_notice_us < 5000000u) {
-        return;
-    }
-    l->unsigned_noticed = true;
-    l->unsigned_notice_us = time_us;
-    QzText t;
-    qz_text_init(&t);
-    qz_text_str(&t, "Rejected unsigned ");
-    qz_text_str(&t, what);
-    qz_text_str(&t, " (signing is on)");
-    qz_link_notice(l, MAV_SEVERITY_WARNING, t.s);
-}
 
 static float axis(int16_t v, float lo)
 {
@@ -51,7 +28,7 @@ static void manual_control(QzNode *n, const mavlink_message_t *msg, bool auth, u
 {
     mavlink_manual_control_t mc;
     mavlink_msg_manual_control_decode(msg, &mc);
-    if (!for_us(n, mc.target, MAV_COMP_ID_ALL)) {
+    if (!qz_node_for_us(n, mc.target, MAV_COMP_ID_ALL)) {
         return;
     }
     if (!auth) {
@@ -88,7 +65,7 @@ static void command(QzNode *n, const mavlink_message_t *msg, bool auth, uint64_t
         ts = m.target_system;
         tc = m.target_component;
     }
-    if (!for_us(n, ts, tc)) {
+    if (!qz_node_for_us(n, ts, tc)) {
         return;
     }
     if (!auth) {
@@ -104,7 +81,7 @@ static void mission_request_list(QzNode *n, const mavlink_message_t *msg)
 {
     mavlink_mission_request_list_t m;
     mavlink_msg_mission_request_list_decode(msg, &m);
-    if (!for_us(n, m.target_system, m.target_component)) {
+    if (!qz_node_for_us(n, m.target_system, m.target_component)) {
         return;
     }
     QzReply r = qz_reply_to(msg, QZ_REPLY_MISSION_COUNT);
@@ -118,7 +95,7 @@ static void ftp(QzNode *n, const mavlink_message_t *msg)
 {
     mavlink_file_transfer_protocol_t m;
     mavlink_msg_file_transfer_protocol_decode(msg, &m);
-    if (m.target_network != 0u || !for_us(n, m.target_system, m.target_component)) {
+    if (m.target_network != 0u || !qz_node_for_us(n, m.target_system, m.target_component)) {
         return;
     }
     uint8_t opcode = m.payload[FTP_OPCODE];

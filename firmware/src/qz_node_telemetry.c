@@ -3,7 +3,7 @@
  * kMessages, in QzTelemetryStream order) and AUTOPILOT_VERSION, packed from this tick's inputs
  * and outputs. Units at this edge are MAVLink's: mG, mrad/s, mV, cA, us.
  */
-#include "qz_node_priv.h"
+#include "qz_node_telemetry.h"
 
 #include <math.h>
 
@@ -30,6 +30,16 @@ static int16_t centiamps(float a) { return isfinite(a) ? i16(a * 100.0f) : (int1
 
 static uint32_t boot_ms(const QzTxContext *c) { return (uint32_t)((c->in->time_us - c->n->boot_us) / 1000u); }
 
+/* MAV_STATE for HEARTBEAT. */
+static uint8_t system_status(const QzNode *node, const QzNodeOutputs *out)
+{
+    if (!out->vehicle.armed) {
+        return MAV_STATE_STANDBY;
+    }
+    uint32_t faults = QZ_VEHICLE_GYRO_SATURATED | QZ_VEHICLE_ACC_SATURATED | QZ_VEHICLE_ATTITUDE_SINGULAR;
+    return (!out->link_ok || (node->last_flags & faults) != 0u) ? MAV_STATE_CRITICAL : MAV_STATE_ACTIVE;
+}
+
 static void heartbeat(QzTxContext *c)
 {
     uint8_t base = MAV_MODE_FLAG_CUSTOM_MODE_ENABLED;
@@ -38,7 +48,7 @@ static void heartbeat(QzTxContext *c)
     }
     mavlink_msg_heartbeat_pack_status(c->l->system_id, QZ_COMPONENT_ID, &c->l->tx_status, &c->l->tx_msg,
                                       MAV_TYPE_QUADROTOR, MAV_AUTOPILOT_GENERIC, base, c->out->custom_mode,
-                                      qz_node_system_status(c->n, c->out));
+                                      system_status(c->n, c->out));
 }
 
 static void sys_status(QzTxContext *c)

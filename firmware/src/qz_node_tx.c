@@ -4,7 +4,8 @@
  * parameter list being streamed, then the telemetry streams at their SR_* rates. A frame that
  * does not fit waits for the next tick; the schedule runs on tick time, not tick counts.
  */
-#include "qz_node_priv.h"
+#include "qz_node_tx.h"
+#include "qz_node_telemetry.h"
 
 #include <string.h>
 

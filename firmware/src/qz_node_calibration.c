@@ -1,8 +1,10 @@
 /*
- * What follows the vehicle tick: the motor test's pulse, the gyro calibration's still windows,
- * and the ACK of an arm request (sent once qz_step has tried it).
+ * PREFLIGHT_CALIBRATION's gyro bias at rest, on board: readings averaged over a still window,
+ * retried a few times when the vehicle moves (the limits: docs/link.md). An algorithm of its own,
+ * apart from the command that starts it (qz_node_commands.c) and the tick that feeds it.
  */
-#include "qz_node_priv.h"
+#include "qz_node_calibration.h"
+#include "qz_node_params.h"
 
 #include <math.h>
 
@@ -92,7 +94,7 @@ static void store_bias(QzNode *n, const QzGyroCalibration *g)
     qz_link_text(qz_node_link(n), MAV_SEVERITY_INFO, t.s);
 }
 
-static void calibration_tick(QzNode *n, uint64_t time_us, const QzVehicleOutputs *vo)
+void qz_node_calibration_tick(QzNode *n, uint64_t time_us, const QzVehicleOutputs *vo)
 {
     QzGyroCalibration *g = &n->gyro_cal;
     bool moving = vo->imu.gyro.saturated != 0u || vo->imu.acc.saturated != 0u;
@@ -129,51 +131,3 @@ static void calibration_tick(QzNode *n, uint64_t time_us, const QzVehicleOutputs
     qz_node_calibration_window(g, time_us);
 }
 
-/* After qz_step: what the supervisor did this tick, said on the link; the arm ACK. */
-static void report_supervisor(QzNode *n, const QzSupervisorOutputs *so)
-{
-    QzLinkState *l = qz_node_link(n);
-    if (so->failsafe >= 0) {
-        QzText t;
-        qz_text_init(&t);
-        qz_text_str(&t, "Failsafe: ");
-        qz_text_str(&t, qz_failsafe_name(so->failsafe));
-        uint8_t action = n->vehicle.settings.supervisor.action[so->failsafe];
-        qz_text_str(&t, action == QZ_SUP_ACTION_DISARM ? ", disarmed" : ", holding");
-        qz_link_text(l, MAV_SEVERITY_CRITICAL, t.s);
-    }
-    if (so->events & QZ_SUP_EVENT_MOTOR_TEST_ENDED) {
-        qz_link_text(l, MAV_SEVERITY_INFO, "Motor test done");
-    }
-    if (so->events & QZ_SUP_EVENT_MOTOR_TEST_REFUSED) {
-        qz_link_text(l, MAV_SEVERITY_WARNING, "Motor test refused by the supervisor");
-    }
-}
-
-void qz_node_after_step(QzNode *n, uint64_t time_us, QzVehicleOutputs *vo)
-{
-    report_supervisor(n, &vo->decision.supervisor);
-    if (!vo->armed) {
-        n->arm_request = false; /* refused, disarmed or failsafe: a new arm needs a new request */
-    }
-    if (n->calibrate_gyro_pending) {
-        if (vo->armed) {
-            qz_node_calibration_finish(n, MAV_RESULT_FAILED);
-        } else {
-            calibration_tick(n, time_us, vo);
-        }
-    }
-    if (n->arm_ack_pending) {
-        n->arm_ack_pending = false;
-        qz_node_ack(n, MAV_CMD_COMPONENT_ARM_DISARM, vo->armed ? MAV_RESULT_ACCEPTED : MAV_RESULT_DENIED,
-                    0u, n->arm_ack_system, n->arm_ack_component);
-        if (!vo->armed) {
-            QzText t;
-            qz_text_init(&t);
-            qz_text_str(&t, "Arm refused: ");
-            qz_text_str(&t, vo->decision.supervisor.refused_check >= 0 ? qz_arm_check_name(vo->decision.supervisor.refused_check)
-                                                              : "not allowed now");
-            qz_link_text(qz_node_link(n), MAV_SEVERITY_WARNING, t.s);
-        }
-    }
-}
