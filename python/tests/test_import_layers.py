@@ -191,3 +191,14 @@ def test_every_subcommand_lives_in_cli():
         if any(isinstance(n, ast.FunctionDef) and n.name == "register" for n in tree.body):
             outside.append(name)
     assert not outside, f"subcommand modules outside quetzal.cli: {outside}"
+
+
+def test_the_registry_lists_every_command_module():
+    """A command module that is not in COMMANDS (or the calibrate group's WHATS) would be dead code."""
+    from quetzal.cli import COMMANDS, calibrate
+
+    listed = {m.__name__ for m in (*COMMANDS, *calibrate.WHATS)}
+    defined = {name for name, path in modules().items() if name.startswith("quetzal.cli.")
+               and any(isinstance(n, ast.FunctionDef) and n.name == "register"
+                       for n in ast.parse(path.read_text(encoding="utf-8")).body)}
+    assert defined == listed
