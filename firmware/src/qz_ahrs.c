@@ -3,6 +3,7 @@
  * the outputs that are not on the per-sample path. The per-sample path is qz_ahrs_update.c.
  */
 #include "quetzal/qz_ahrs.h"
+#include "quetzal/qz_units.h"
 
 #include <math.h>
 
@@ -24,7 +25,7 @@ QzAhrsSettings qz_ahrs_default_settings(void)
         .rest_filter_tau_s = 0.5f,
         .acc_range_mps2 = 156.9f,       /* 16 g */
         .gyro_range_rad_s = 34.9f,      /* 2000 deg/s */
-        .gravity_mps2 = 9.80665f,
+        .gravity_mps2 = QZ_G_MPS2,
         .latency_s = 0.0f,
     };
     return s;

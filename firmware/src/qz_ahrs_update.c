@@ -19,6 +19,7 @@
 #endif
 
 #include "quetzal/qz_ahrs.h"
+#include "qz_clamp.h"
 
 #include "quetzal/qz_euler.h"
 
@@ -62,14 +63,13 @@ static void integrate(QzAhrs *a, QzVec3 w)
     a->q_gyr = r;
 }
 
-static float clampf(float x, float lim) { return x > lim ? lim : (x < -lim ? -lim : x); }
 
 static void clamp_bias(QzAhrs *a, float bx, float by, float bz)
 {
     float lim = a->settings.bias_max_rad_s;
-    a->bias.x = clampf(bx, lim);
-    a->bias.y = clampf(by, lim);
-    a->bias.z = clampf(bz, lim);
+    a->bias.x = qz_clampf(bx, -lim, lim);
+    a->bias.y = qz_clampf(by, -lim, lim);
+    a->bias.z = qz_clampf(bz, -lim, lim);
 }
 
 /* Rest: gyro and accelerometer stay near their own recent means; there the gyro mean is the bias.

@@ -1,11 +1,12 @@
 /* Rotor physics and the GAUI 330X parameter set (see qz_airframe.h, docs/airframe.md). */
 #include "quetzal/qz_airframe.h"
+#include "quetzal/qz_units.h"
 
 #include <math.h>
 
 static const float kRpmToRadS = 0.104719755f; /* 2*pi/60 */
 
-float qz_gravity(void) { return 9.80665f; }
+float qz_gravity(void) { return QZ_G_MPS2; }
 
 QzAirframe qz_airframe_gaui330x(void)
 {

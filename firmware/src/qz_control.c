@@ -1,5 +1,6 @@
 /* The rate loop, the settings and the thrust linearisation (see qz_control.h). */
 #include "quetzal/qz_control.h"
+#include "qz_clamp.h"
 
 #include <math.h>
 
@@ -66,7 +67,6 @@ void qz_control_reset(QzControl *c)
     c->has_rate = false;
 }
 
-static float clampf(float v, float lo, float hi) { return v < lo ? lo : (v > hi ? hi : v); }
 
 /* A thrust-model factor outside [0, 1] (or NaN) is read as its nearest valid value (NaN: 0). */
 static float factor01(float k) { return k > 0.0f ? (k < 1.0f ? k : 1.0f) : 0.0f; }
@@ -82,7 +82,7 @@ static void axis(const QzControl *c, int i, float sp, float rate, float lp_new, 
     term[1] = *integral;
     term[2] = -s->rate_d[i] * (lp_new - lp_old) * c->inv_dt;
     term[3] = s->rate_ff[i] * sp;
-    float next = clampf(*integral + s->rate_i[i] * e * c->dt_s, -s->i_max_nm[i], s->i_max_nm[i]);
+    float next = qz_clampf(*integral + s->rate_i[i] * e * c->dt_s, -s->i_max_nm[i], s->i_max_nm[i]);
     if (!limited || fabsf(next) < fabsf(*integral)) {
         *integral = next;
     }

@@ -1,9 +1,9 @@
 /* The attitude loop and the stick mappings (see qz_control.h). */
 #include "quetzal/qz_control.h"
+#include "qz_clamp.h"
 
 #include <math.h>
 
-static float clampf(float v, float lo, float hi) { return v < lo ? lo : (v > hi ? hi : v); }
 
 /* A stick in [-1, 1]; NaN (a lost or garbled input) reads as centred. */
 static float stick(float v) { return v > -1.0f ? (v < 1.0f ? v : 1.0f) : (v <= -1.0f ? -1.0f : 0.0f); }
@@ -68,9 +68,9 @@ QzVec3 qz_control_attitude_error(QzQuat q, QzQuat q_sp)
 
 static QzVec3 limit(const QzControlSettings *s, QzVec3 r)
 {
-    return qz_vec3(clampf(r.x, -s->rate_max_rad_s[0], s->rate_max_rad_s[0]),
-                   clampf(r.y, -s->rate_max_rad_s[1], s->rate_max_rad_s[1]),
-                   clampf(r.z, -s->rate_max_rad_s[2], s->rate_max_rad_s[2]));
+    return qz_vec3(qz_clampf(r.x, -s->rate_max_rad_s[0], s->rate_max_rad_s[0]),
+                   qz_clampf(r.y, -s->rate_max_rad_s[1], s->rate_max_rad_s[1]),
+                   qz_clampf(r.z, -s->rate_max_rad_s[2], s->rate_max_rad_s[2]));
 }
 
 QzVec3 qz_control_attitude(const QzControl *c, QzQuat q, QzQuat q_sp, QzVec3 ff)

@@ -1,11 +1,11 @@
 /* 3-2-1 Euler kinematics (see qz_euler.h and docs/conventions.md). */
 #include "quetzal/qz_euler.h"
+#include "quetzal/qz_units.h"
 
 #include <math.h>
 
 /* |cos(theta)| below this is treated as the gimbal-lock singularity of (1.9): 0.057 deg from +-90 deg. */
 static const float kSingularCos = 1e-3f;
-static const float kPi = 3.14159265358979f;
 
 QzMat3 qz_euler_dcm(QzEuler e)
 {
@@ -95,7 +95,7 @@ QzEuler qz_quat_to_euler(QzQuat q)
     if (s >= 1.0f - 1e-7f || s <= -1.0f + 1e-7f) {
         /* Gimbal lock: only psi -/+ phi is defined; put it all in psi. */
         float sign = s > 0.0f ? 1.0f : -1.0f;
-        e.theta = sign * 0.5f * kPi;
+        e.theta = sign * 0.5f * QZ_PI;
         e.phi = 0.0f;
         e.psi = qz_wrap_pi(-2.0f * sign * atan2f(q.x, q.w));
         return e;
@@ -111,14 +111,14 @@ float qz_wrap_pi(float angle)
     if (!isfinite(angle)) {
         return angle;
     }
-    float shifted = angle + kPi;
-    if (shifted > 0.0f && shifted < 2.0f * kPi) {
+    float shifted = angle + QZ_PI;
+    if (shifted > 0.0f && shifted < 2.0f * QZ_PI) {
         /* What fmodf returns for it, and nearly every angle takes this path: skip the call. */
-        return shifted - kPi;
+        return shifted - QZ_PI;
     }
-    float wrapped = fmodf(shifted, 2.0f * kPi);
+    float wrapped = fmodf(shifted, 2.0f * QZ_PI);
     if (wrapped <= 0.0f) {
-        wrapped += 2.0f * kPi;
+        wrapped += 2.0f * QZ_PI;
     }
-    return wrapped - kPi;
+    return wrapped - QZ_PI;
 }

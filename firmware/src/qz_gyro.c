@@ -1,9 +1,9 @@
 /* Rate-gyro front end: ADC counts to calibrated body rates (see qz_gyro.h). */
 #include "quetzal/qz_gyro.h"
+#include "quetzal/qz_units.h"
 
 #include <math.h>
 
-static const float kDegToRad = 0.0174532925199f;
 
 QzGyroSettings qz_gyro_default_settings(void)
 {
@@ -12,9 +12,9 @@ QzGyroSettings qz_gyro_default_settings(void)
         .adc_vref_v = 3.3f,
         .zero_rate_v = {1.35f, 1.35f, 1.35f},
         .sensitivity_v_per_unit = {0.002f, 0.002f, 0.002f},
-        .reading_unit_rad_s = kDegToRad,
+        .reading_unit_rad_s = QZ_RAD_PER_DEG,
         .cal_bias = {0.0f, 0.0f, 0.0f},
-        .cal_matrix = {{kDegToRad, 0.0f, 0.0f}, {0.0f, kDegToRad, 0.0f}, {0.0f, 0.0f, kDegToRad}},
+        .cal_matrix = {{QZ_RAD_PER_DEG, 0.0f, 0.0f}, {0.0f, QZ_RAD_PER_DEG, 0.0f}, {0.0f, 0.0f, QZ_RAD_PER_DEG}},
         .rail_margin_counts = 1,
     };
     return s;
@@ -22,7 +22,7 @@ QzGyroSettings qz_gyro_default_settings(void)
 
 QzGyroSettings qz_acc_default_settings(void)
 {
-    const float v_per_mps2 = 0.300f / 9.80665f;
+    const float v_per_mps2 = 0.300f / QZ_G_MPS2;
     QzGyroSettings s = {
         .adc_full_scale = 1023,
         .adc_vref_v = 3.3f,
@@ -67,7 +67,7 @@ QzStatus qz_gyro_set_axis_calibration(QzGyroSettings *s, const float m[3], const
     for (int i = 0; i < 3; i++) {
         s->cal_bias[i] = b[i];
         for (int j = 0; j < 3; j++) {
-            s->cal_matrix[i][j] = i == j ? kDegToRad / m[i] : 0.0f;
+            s->cal_matrix[i][j] = i == j ? QZ_RAD_PER_DEG / m[i] : 0.0f;
         }
     }
     return QZ_OK;

@@ -4,6 +4,7 @@
  * requests.
  */
 #include "qz_node_commands.h"
+#include "quetzal/qz_units.h"
 #include "qz_node_calibration.h"
 #include "qz_node_params.h"
 #include "qz_node_telemetry.h"
@@ -113,7 +114,7 @@ static void motor_test(QzNode *n, const QzCommand *c, uint64_t time_us)
 /* An angle in degrees with two decimals below 10 deg and one above, so the text fits 50 characters. */
 static void text_deg(QzText *t, float rad)
 {
-    float deg = rad * 57.2957795f;
+    float deg = rad * QZ_DEG_PER_RAD;
     qz_text_fixed(t, deg, fabsf(deg) < 9.995f ? 2 : 1);
 }
 

@@ -4,6 +4,7 @@
  * and outputs. Units at this edge are MAVLink's: mG, mrad/s, mV, cA, us.
  */
 #include "qz_node_telemetry.h"
+#include "quetzal/qz_units.h"
 
 #include <math.h>
 
@@ -99,7 +100,7 @@ static void attitude_quaternion(QzTxContext *c)
 static void scaled_imu(QzTxContext *c)
 {
     const QzVehicleOutputs *vo = &c->out->vehicle;
-    const float mg = 1000.0f / 9.80665f; /* specific force, FRD: about -1000 mG on z at rest */
+    const float mg = 1000.0f / QZ_G_MPS2; /* specific force, FRD: about -1000 mG on z at rest */
     mavlink_msg_scaled_imu_pack_status(c->l->system_id, QZ_COMPONENT_ID, &c->l->tx_status, &c->l->tx_msg,
                                        boot_ms(c), i16(vo->imu.acc.rate.x * mg), i16(vo->imu.acc.rate.y * mg),
                                        i16(vo->imu.acc.rate.z * mg), i16(vo->imu.gyro.rate.x * 1000.0f),

@@ -1,5 +1,6 @@
 /* The paper's RK4 Euler-angle integrator (see qz_paper_attitude.h). */
 #include "quetzal/qz_paper_attitude.h"
+#include "quetzal/qz_units.h"
 
 #include <math.h>
 
@@ -33,7 +34,7 @@ static QzStatus rk4_step(QzEuler e, QzVec3 w0, QzVec3 wm, QzVec3 w1, float h, Qz
     QzVec3 slope = qz_vec3_scale(
         qz_vec3_add(qz_vec3_add(k1, k4), qz_vec3_scale(qz_vec3_add(k2, k3), 2.0f)), 1.0f / 6.0f);
     QzEuler next = euler_add_scaled(e, slope, h);
-    if (!euler_is_finite(next) || !(fabsf(next.theta) <= 0.5f * 3.14159265f)) {
+    if (!euler_is_finite(next) || !(fabsf(next.theta) <= 0.5f * QZ_PI)) {
         /* Stepping past +-90 deg pitch leaves the 3-2-1 chart: treat it as the singularity. */
         return QZ_ERR_SINGULAR;
     }
@@ -68,7 +69,7 @@ QzStatus qz_paper_attitude_init(QzPaperAttitude *att, const QzPaperAttitudeSetti
                                 QzEuler initial)
 {
     if (qz_paper_attitude_check_settings(settings) != QZ_OK || !euler_is_finite(initial) ||
-        !(fabsf(initial.theta) < 0.5f * 3.14159265f)) {
+        !(fabsf(initial.theta) < 0.5f * QZ_PI)) {
         return QZ_ERR_ARG;
     }
     att->settings = *settings;

@@ -7,6 +7,7 @@
  * stay the one source of truth.
  */
 #include "quetzal/qz_params.h"
+#include "quetzal/qz_units.h"
 
 #include "quetzal/qz_link.h"
 
@@ -118,19 +119,19 @@ static const Entry kTable[] = {
     /* The supervisor (qz_supervisor): arming checks, failsafes and their actions, motor-test caps. */
     VI("ARM_CHECKS", supervisor.arm_checks, CT_UINT, 0.0f, 255.0f),
     VF("ARM_MAX_THR", supervisor.arm_max_throttle, "", 0.0f, 1.0f),
-    VF("ARM_MAX_TILT", supervisor.arm_max_tilt_rad, "rad", 1e-3f, 3.14159265f),
-    VF("ARM_MIN_BAT_V", supervisor.arm_min_battery_v, "V", 0.0f, 100.0f),
-    VF("FS_MAX_TILT", supervisor.fs_max_tilt_rad, "rad", 1e-3f, 3.14159265f),
-    VF("FS_MIN_BAT_V", supervisor.fs_min_battery_v, "V", 0.0f, 100.0f),
-    VF("FS_GYRO_S", supervisor.gyro_fault_s, "s", 0.0f, 60.0f),
-    VF("FS_BAT_S", supervisor.battery_fault_s, "s", 0.0f, 600.0f),
+    VF("ARM_MAX_TILT", supervisor.arm_max_tilt_rad, "rad", QZ_SUP_TILT_MIN_RAD, QZ_SUP_TILT_MAX_RAD),
+    VF("ARM_MIN_BAT_V", supervisor.arm_min_battery_v, "V", 0.0f, QZ_SUP_BATTERY_MAX_V),
+    VF("FS_MAX_TILT", supervisor.fs_max_tilt_rad, "rad", QZ_SUP_TILT_MIN_RAD, QZ_SUP_TILT_MAX_RAD),
+    VF("FS_MIN_BAT_V", supervisor.fs_min_battery_v, "V", 0.0f, QZ_SUP_BATTERY_MAX_V),
+    VF("FS_GYRO_S", supervisor.gyro_fault_s, "s", 0.0f, QZ_SUP_GYRO_FAULT_MAX_S),
+    VF("FS_BAT_S", supervisor.battery_fault_s, "s", 0.0f, QZ_SUP_BATTERY_FAULT_MAX_S),
     VI("FS_LINK_ACTION", supervisor.action[0], CT_UINT, 0.0f, 2.0f),
     VI("FS_GYRO_ACTION", supervisor.action[1], CT_UINT, 0.0f, 2.0f),
     VI("FS_EST_ACTION", supervisor.action[2], CT_UINT, 0.0f, 2.0f),
     VI("FS_TILT_ACTION", supervisor.action[3], CT_UINT, 0.0f, 2.0f),
     VI("FS_BAT_ACTION", supervisor.action[4], CT_UINT, 0.0f, 2.0f),
     VF("MOT_TEST_MAX_THR", supervisor.motor_test_max_throttle, "", 0.0f, 1.0f),
-    VF("MOT_TEST_MAX_S", supervisor.motor_test_max_s, "s", 0.1f, 60.0f),
+    VF("MOT_TEST_MAX_S", supervisor.motor_test_max_s, "s", QZ_SUP_MOTOR_TEST_MIN_S, QZ_SUP_MOTOR_TEST_MAX_S),
     /* The attitude and rate controller (qz_control, docs/control.md), roll/pitch/yaw. */
     CTL3("CTL_ATT_P_", control.att_p, "1/s", 0.0f, 1000.0f),
     CTL3("CTL_RATE_MAX_", control.rate_max_rad_s, "rad/s", 1e-3f, 100.0f),

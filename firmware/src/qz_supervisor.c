@@ -1,10 +1,10 @@
 /* The safety supervisor (see qz_supervisor.h): two rule tables and the state machine around them. */
 #include "quetzal/qz_supervisor.h"
+#include "quetzal/qz_units.h"
 
 #include <math.h>
 #include <stddef.h>
 
-#define PI_F 3.14159265f
 
 typedef bool (*CheckFn)(const QzSupervisor *sup, const QzSupervisorFacts *f);
 
@@ -115,9 +115,9 @@ QzSupervisorSettings qz_supervisor_default_settings(void)
     QzSupervisorSettings s;
     s.arm_checks = (1u << QZ_CHECK_COUNT) - 1u;
     s.arm_max_throttle = 0.05f;
-    s.arm_max_tilt_rad = 20.0f * PI_F / 180.0f;
+    s.arm_max_tilt_rad = 20.0f * QZ_PI / 180.0f;
     s.arm_min_battery_v = 10.5f;  /* 3S at 3.5 V per cell */
-    s.fs_max_tilt_rad = 60.0f * PI_F / 180.0f;
+    s.fs_max_tilt_rad = 60.0f * QZ_PI / 180.0f;
     s.fs_min_battery_v = 9.6f;    /* 3S at 3.2 V per cell */
     s.gyro_fault_s = 0.1f;
     s.battery_fault_s = 2.0f;
@@ -134,11 +134,15 @@ static bool in_range(float x, float lo, float hi) { return x >= lo && x <= hi; }
 QzStatus qz_supervisor_init(QzSupervisor *sup, const QzSupervisorSettings *s)
 {
     if (sup == NULL || s == NULL || (s->arm_checks >> QZ_CHECK_COUNT) != 0u ||
-        !in_range(s->arm_max_throttle, 0.0f, 1.0f) || !in_range(s->arm_max_tilt_rad, 1e-3f, PI_F) ||
-        !in_range(s->fs_max_tilt_rad, 1e-3f, PI_F) || !in_range(s->arm_min_battery_v, 0.0f, 100.0f) ||
-        !in_range(s->fs_min_battery_v, 0.0f, 100.0f) || !in_range(s->gyro_fault_s, 0.0f, 60.0f) ||
-        !in_range(s->battery_fault_s, 0.0f, 600.0f) || !in_range(s->motor_test_max_throttle, 0.0f, 1.0f) ||
-        !in_range(s->motor_test_max_s, 0.0f, 600.0f)) {
+        !in_range(s->arm_max_throttle, 0.0f, 1.0f) ||
+        !in_range(s->arm_max_tilt_rad, QZ_SUP_TILT_MIN_RAD, QZ_SUP_TILT_MAX_RAD) ||
+        !in_range(s->fs_max_tilt_rad, QZ_SUP_TILT_MIN_RAD, QZ_SUP_TILT_MAX_RAD) ||
+        !in_range(s->arm_min_battery_v, 0.0f, QZ_SUP_BATTERY_MAX_V) ||
+        !in_range(s->fs_min_battery_v, 0.0f, QZ_SUP_BATTERY_MAX_V) ||
+        !in_range(s->gyro_fault_s, 0.0f, QZ_SUP_GYRO_FAULT_MAX_S) ||
+        !in_range(s->battery_fault_s, 0.0f, QZ_SUP_BATTERY_FAULT_MAX_S) ||
+        !in_range(s->motor_test_max_throttle, 0.0f, 1.0f) ||
+        !in_range(s->motor_test_max_s, QZ_SUP_MOTOR_TEST_MIN_S, QZ_SUP_MOTOR_TEST_MAX_S)) {
         return QZ_ERR_ARG;
     }
     for (int i = 0; i < QZ_FS_COUNT; i++) {

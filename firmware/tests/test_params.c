@@ -155,8 +155,41 @@ static void describe_is_info_without_the_default(void)
     QZ_CHECK(qz_params_describe(qz_params_count(), &x) == QZ_ERR_ARG);
 }
 
+/* The supervisor's ranges are declared once (qz_supervisor.h): each end of a table row's range is
+ * a set the supervisor takes. MOT_TEST_MAX_S used to differ ([0.1, 60] s in the table, [0, 600] s
+ * in qz_supervisor_init). */
+static void the_supervisors_table_ranges_are_the_ones_it_checks(void)
+{
+    int rows = 0;
+    for (size_t i = 0; i < qz_params_count(); i++) {
+        QzParamInfo info;
+        QZ_CHECK(qz_params_info(i, &info) == QZ_OK);
+        if (strncmp(info.path, "supervisor.", 11) != 0 || info.type != QZ_PARAM_FLOAT) {
+            continue;
+        }
+        rows++;
+        const float ends[2] = {info.min_value, info.max_value};
+        for (int e = 0; e < 2; e++) {
+            QzParams p;
+            qz_params_defaults(&p);
+            QZ_CHECK(qz_params_set(&p, i, ends[e]) == QZ_OK);
+            QzVehicleSettings vs = qz_vehicle_default_settings();
+            QzSupervisor sup;
+            QzLinkSettings ls;
+            QZ_CHECK(qz_params_apply(&p, &vs, &ls) == QZ_OK);
+            QZ_CHECK(qz_supervisor_init(&sup, &vs.supervisor) == QZ_OK);
+        }
+    }
+    QZ_CHECK(rows == 9);
+    QzSupervisorSettings s = qz_supervisor_default_settings();
+    QzSupervisor sup;
+    s.motor_test_max_s = 0.0f; /* outside the table's [0.1, 60]: the supervisor refuses it too */
+    QZ_CHECK(qz_supervisor_init(&sup, &s) == QZ_ERR_ARG);
+}
+
 int main(void)
 {
+    QZ_RUN(the_supervisors_table_ranges_are_the_ones_it_checks);
     QZ_RUN(describe_is_info_without_the_default);
     QZ_RUN(every_name_is_short_unique_and_found_again);
     QZ_RUN(defaults_are_the_papers_values);

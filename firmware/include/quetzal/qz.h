@@ -4,6 +4,7 @@
 
 #include "qz_status.h"
 #include "qz_math.h"
+#include "qz_units.h"
 #include "qz_euler.h"
 #include "qz_paper_attitude.h"
 #include "qz_ahrs.h"

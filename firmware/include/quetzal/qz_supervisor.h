@@ -19,6 +19,7 @@
 #include <stdbool.h>
 #include <stdint.h>
 #include "qz_status.h"
+#include "qz_units.h"
 
 typedef enum {
     QZ_SUP_DISARMED = 0,
@@ -54,6 +55,17 @@ typedef enum {
     QZ_SUP_ACTION_HOLD = 1,        /* keep flying on the last command (report only) */
     QZ_SUP_ACTION_NONE = 2         /* the rule is off */
 } QzSupervisorAction;
+
+/* The range of each setting, declared once: qz_supervisor_init checks against these, and the
+ * parameter table (qz_params.c) offers the same bounds to the ground station. Throttles are in
+ * [0, 1], actions QzSupervisorAction. */
+#define QZ_SUP_TILT_MIN_RAD 1e-3f
+#define QZ_SUP_TILT_MAX_RAD QZ_PI
+#define QZ_SUP_BATTERY_MAX_V 100.0f
+#define QZ_SUP_GYRO_FAULT_MAX_S 60.0f
+#define QZ_SUP_BATTERY_FAULT_MAX_S 600.0f
+#define QZ_SUP_MOTOR_TEST_MIN_S 0.1f
+#define QZ_SUP_MOTOR_TEST_MAX_S 60.0f
 
 typedef struct {
     uint32_t arm_checks;          /* bit per QzArmCheck that is enforced; all by default */
