@@ -76,6 +76,12 @@ QzStatus qz_gyro_set_axis_calibration(QzGyroSettings *s, const float m[3], const
 QzGyroSample qz_gyro_convert(const QzGyroSettings *s, const uint16_t counts[3])
 {
     QzGyroSample out;
+    qz_gyro_convert_into(s, counts, &out);
+    return out;
+}
+
+void qz_gyro_convert_into(const QzGyroSettings *s, const uint16_t counts[3], QzGyroSample *out)
+{
     float reading[3];
     float volts_per_count = s->adc_vref_v / (float)s->adc_full_scale;
     uint8_t saturated = 0;
@@ -95,8 +101,7 @@ QzGyroSample qz_gyro_convert(const QzGyroSettings *s, const uint16_t counts[3])
         rate[i] = s->cal_matrix[i][0] * centred[0] + s->cal_matrix[i][1] * centred[1] +
                   s->cal_matrix[i][2] * centred[2];
     }
-    out.reading = (QzVec3){reading[0], reading[1], reading[2]};
-    out.rate = (QzVec3){rate[0], rate[1], rate[2]};
-    out.saturated = saturated;
-    return out;
+    out->reading = (QzVec3){reading[0], reading[1], reading[2]};
+    out->rate = (QzVec3){rate[0], rate[1], rate[2]};
+    out->saturated = saturated;
 }

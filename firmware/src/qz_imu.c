@@ -5,8 +5,8 @@ void qz_imu_update(const QzGyroSettings *gyro, const QzGyroSettings *acc, const 
                    const QzVehicleInputs *in, QzImuSample *out)
 {
     out->time_us = in->time_us;
-    out->gyro = qz_gyro_convert(gyro, in->gyro_counts);
-    out->acc = qz_gyro_convert(acc, in->acc_counts);
+    qz_gyro_convert_into(gyro, in->gyro_counts, &out->gyro);
+    qz_gyro_convert_into(acc, in->acc_counts, &out->acc);
     if (level->on) {
         out->gyro.rate = qz_mat3_mul_vec3(level->rot, out->gyro.rate);
         out->acc.rate = qz_mat3_mul_vec3(level->rot, out->acc.rate);

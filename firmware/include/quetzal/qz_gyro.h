@@ -65,5 +65,8 @@ QzStatus qz_gyro_set_axis_calibration(QzGyroSettings *settings, const float m[3]
 
 /* Converts one sample of three ADC readings (counts above full scale are clamped and flagged). */
 QzGyroSample qz_gyro_convert(const QzGyroSettings *settings, const uint16_t counts[3]);
+/* The same into *out: the tick's front end fills its sample in place, without the copy of a
+ * returned struct. */
+void qz_gyro_convert_into(const QzGyroSettings *settings, const uint16_t counts[3], QzGyroSample *out);
 
 #endif
