@@ -111,14 +111,12 @@ QzStatus qz_esc_output_at(const QzEscSettings *s, bool armed, const float thrott
     return qz_esc_output_motors(s, run, throttle, loop_rate_hz, timer_clock_hz, max_period_counts, out);
 }
 
-QzStatus qz_esc_output_motors(const QzEscSettings *s, const bool run[QZ_MOTOR_COUNT],
-                              const float throttle[QZ_MOTOR_COUNT], float loop_rate_hz,
-                              uint32_t timer_clock_hz, uint32_t max_period_counts, QzEscOutput *out)
+QzStatus qz_esc_timing(const QzEscSettings *s, float loop_rate_hz, uint32_t timer_clock_hz,
+                       uint32_t max_period_counts, QzEscTiming *t)
 {
     float frame = qz_esc_frame_rate_hz(s, loop_rate_hz);
     if (check_common(s) != QZ_OK || !(frame > 0.0f) || check_frame(s, frame) != QZ_OK ||
         timer_clock_hz == 0) {
-        *out = (QzEscOutput){0};
         return QZ_ERR_ARG;
     }
     float scale = duty_scale(s, frame);
@@ -128,11 +126,34 @@ QzStatus qz_esc_output_motors(const QzEscSettings *s, const bool run[QZ_MOTOR_CO
      * 32-bit value on the target. */
     if (period * 0.05f * scale < 50.0f || period > 2.0e9f ||
         (max_period_counts != 0 && period > (float)max_period_counts)) {
+        return QZ_ERR_ARG;
+    }
+    t->frame_rate_hz = frame;
+    t->duty_scale = scale;
+    t->period_counts = round_nonneg(period);
+    return QZ_OK;
+}
+
+QzStatus qz_esc_output_motors(const QzEscSettings *s, const bool run[QZ_MOTOR_COUNT],
+                              const float throttle[QZ_MOTOR_COUNT], float loop_rate_hz,
+                              uint32_t timer_clock_hz, uint32_t max_period_counts, QzEscOutput *out)
+{
+    QzEscTiming t;
+    if (qz_esc_timing(s, loop_rate_hz, timer_clock_hz, max_period_counts, &t) != QZ_OK) {
         *out = (QzEscOutput){0};
         return QZ_ERR_ARG;
     }
+    qz_esc_output_timed(s, &t, run, throttle, out);
+    return QZ_OK;
+}
+
+void qz_esc_output_timed(const QzEscSettings *s, const QzEscTiming *timing, const bool run[QZ_MOTOR_COUNT],
+                         const float throttle[QZ_MOTOR_COUNT], QzEscOutput *out)
+{
+    const float frame = timing->frame_rate_hz;
+    const float scale = timing->duty_scale;
     /* Every field is written below. */
-    out->period_counts = round_nonneg(period);
+    out->period_counts = timing->period_counts;
     out->frame_rate_hz = frame;
     for (int i = 0; i < QZ_MOTOR_COUNT; i++) {
         float duty = s->stop_duty_pct;
@@ -144,7 +165,6 @@ QzStatus qz_esc_output_motors(const QzEscSettings *s, const bool run[QZ_MOTOR_CO
         }
         set_pulse(out, i, duty * scale, frame);
     }
-    return QZ_OK;
 }
 
 QzStatus qz_esc_output(const QzEscSettings *s, bool armed, const float throttle[QZ_MOTOR_COUNT],

@@ -3,13 +3,16 @@
 
 #include <math.h>
 
-QzStatus qz_motors_init(QzMotors *m, const QzMixerSettings *settings)
+QzStatus qz_motors_init(QzMotors *m, const QzVehicleSettings *s)
 {
     QzMixer mixer;
-    if (qz_mixer_init(&mixer, settings) != QZ_OK) {
+    QzEscTiming esc;
+    if (qz_mixer_init(&mixer, &s->mixer) != QZ_OK ||
+        qz_esc_timing(&s->esc, s->imu_rate_hz, s->timer_clock_hz, s->timer_max_counts, &esc) != QZ_OK) {
         return QZ_ERR_ARG;
     }
     m->mixer = mixer;
+    m->esc = esc;
     return QZ_OK;
 }
 

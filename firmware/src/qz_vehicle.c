@@ -18,8 +18,7 @@ QzStatus qz_step(QzVehicle *v, const QzVehicleInputs *in, QzVehicleOutputs *out)
     qz_safety_update(&v->safety, s, in, imu, est, &sp, dec);       /* may the motors run, and how */
     qz_flight_update(&v->flight, s, &sp, imu, est, dec, v->mixer_saturation, ctl); /* mode flown, demand */
     qz_motors_update(&v->motors, s, dec, ctl, in->battery_v, mc);  /* per-motor throttle, and the gate */
-    qz_esc_output_motors(&s->esc, mc->run, mc->throttle, s->imu_rate_hz, s->timer_clock_hz, s->timer_max_counts,
-                         &out->esc);                               /* only the ESCs the gate lets run */
+    qz_esc_output_timed(&s->esc, &v->motors.esc, mc->run, mc->throttle, &out->esc); /* only what the gate lets run */
 
     v->armed = dec->armed;
     v->mixer_saturation = mc->saturation;

@@ -33,8 +33,6 @@ QzStatus qz_vehicle_init(QzVehicle *v, const QzVehicleSettings *s)
     QzSafety safety;
     QzFlight flight;
     QzMotors motors;
-    QzEscOutput probe;
-    float idle[QZ_MOTOR_COUNT] = {0.0f, 0.0f, 0.0f, 0.0f};
     QzMat3 level_rot;
     /* Validate every stage before touching *v, so a bad set leaves the old vehicle intact. */
     if (!(s->imu_rate_hz >= 1.0f && s->imu_rate_hz <= 100000.0f) ||
@@ -42,9 +40,7 @@ QzStatus qz_vehicle_init(QzVehicle *v, const QzVehicleSettings *s)
         (s->estimator != QZ_ESTIMATOR_QUETZAL && s->estimator != QZ_ESTIMATOR_PAPER) ||
         qz_gyro_check_settings(&s->gyro) != QZ_OK || qz_gyro_check_settings(&s->acc) != QZ_OK ||
         qz_estimate_init(&estimator, s) != QZ_OK ||
-        qz_motors_init(&motors, &s->mixer) != QZ_OK ||
-        qz_esc_output_at(&s->esc, false, idle, s->imu_rate_hz, s->timer_clock_hz, s->timer_max_counts,
-                         &probe) != QZ_OK ||
+        qz_motors_init(&motors, s) != QZ_OK ||
         qz_safety_init(&safety, &s->supervisor) != QZ_OK ||
         !(s->battery_ref_v >= 0.0f && s->battery_ref_v <= 100.0f) ||
         qz_flight_init(&flight, s) != QZ_OK ||

@@ -86,6 +86,20 @@ QzStatus qz_esc_output_motors(const QzEscSettings *settings, const bool run[QZ_M
                               const float throttle[QZ_MOTOR_COUNT], float loop_rate_hz,
                               uint32_t timer_clock_hz, uint32_t max_period_counts, QzEscOutput *out);
 
+/* What an ESC frame is for settings that do not change from tick to tick: checked once
+ * (qz_esc_timing, QZ_ERR_ARG as qz_esc_output_at refuses), then each tick's pulses without the
+ * checks (qz_esc_output_timed; the vehicle keeps one in its motor stage). */
+typedef struct {
+    float frame_rate_hz;          /* frames per second sent, Hz */
+    float duty_scale;             /* duty of the frame per duty % of the settings */
+    uint32_t period_counts;       /* timer counts per frame */
+} QzEscTiming;
+
+QzStatus qz_esc_timing(const QzEscSettings *settings, float loop_rate_hz, uint32_t timer_clock_hz,
+                       uint32_t max_period_counts, QzEscTiming *out);
+void qz_esc_output_timed(const QzEscSettings *settings, const QzEscTiming *timing,
+                         const bool run[QZ_MOTOR_COUNT], const float throttle[QZ_MOTOR_COUNT], QzEscOutput *out);
+
 /* The frame rate the settings give at loop_rate_hz, Hz; 0 when it is not defined. */
 float qz_esc_frame_rate_hz(const QzEscSettings *settings, float loop_rate_hz);
 

@@ -13,10 +13,12 @@
 
 typedef struct {
     QzMixer mixer;
+    QzEscTiming esc;              /* the ESC frame at the loop rate, checked once at init */
 } QzMotors;
 
-/* QZ_ERR_ARG (m untouched) when the mixer's settings are refused. */
-QzStatus qz_motors_init(QzMotors *m, const QzMixerSettings *settings);
+/* QZ_ERR_ARG (m untouched) when the mixer's or the ESCs' settings are refused at this loop rate
+ * and timer. */
+QzStatus qz_motors_init(QzMotors *m, const QzVehicleSettings *s);
 
 /* battery_v: the measured pack voltage (closed-loop modes scale the throttles by
  * QzVehicleSettings.battery_ref_v / battery_v; not finite or <= 0: unknown, no change). */
