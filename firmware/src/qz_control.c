@@ -30,16 +30,20 @@ QzStatus qz_control_check_settings(const QzControlSettings *s)
 {
     for (int i = 0; i < 3; i++) {
         /* Roll and pitch need feedback to be stable on the stand; yaw may be left free. */
-        float min_p = i < 2 ? 1e-9f : 0.0f;
-        if (!in_range(s->att_p[i], min_p, 1e3f) || !in_range(s->rate_max_rad_s[i], 1e-3f, 100.0f) ||
-            !in_range(s->rate_p[i], min_p, 100.0f) || !in_range(s->rate_i[i], 0.0f, 1e3f) ||
-            !in_range(s->rate_d[i], 0.0f, 10.0f) || !in_range(s->rate_ff[i], 0.0f, 100.0f) ||
-            !in_range(s->i_max_nm[i], 0.0f, 100.0f) || !in_range(s->acro_rate_rad_s[i], 1e-3f, 100.0f)) {
+        float min_p = i < 2 ? QZ_CTL_FEEDBACK_MIN : 0.0f;
+        if (!in_range(s->att_p[i], min_p, QZ_CTL_ATT_P_MAX) ||
+            !in_range(s->rate_max_rad_s[i], QZ_CTL_RATE_LIMIT_MIN_RAD_S, QZ_CTL_RATE_LIMIT_MAX_RAD_S) ||
+            !in_range(s->rate_p[i], min_p, QZ_CTL_RATE_P_MAX) || !in_range(s->rate_i[i], 0.0f, QZ_CTL_RATE_I_MAX) ||
+            !in_range(s->rate_d[i], 0.0f, QZ_CTL_RATE_D_MAX) || !in_range(s->rate_ff[i], 0.0f, QZ_CTL_RATE_FF_MAX) ||
+            !in_range(s->i_max_nm[i], 0.0f, QZ_CTL_I_LIMIT_MAX_NM) ||
+            !in_range(s->acro_rate_rad_s[i], QZ_CTL_RATE_LIMIT_MIN_RAD_S, QZ_CTL_RATE_LIMIT_MAX_RAD_S)) {
             return QZ_ERR_ARG;
         }
     }
-    if (!in_range(s->d_cutoff_hz, 0.1f, 1e5f) || !in_range(s->max_tilt_rad, 1e-3f, 1.5707964f) ||
-        !in_range(s->stab_yaw_rate_rad_s, 1e-3f, 100.0f) || !in_range(s->thrust_model_factor, 0.0f, 1.0f)) {
+    if (!in_range(s->d_cutoff_hz, QZ_CTL_D_CUTOFF_MIN_HZ, QZ_CTL_D_CUTOFF_MAX_HZ) ||
+        !in_range(s->max_tilt_rad, QZ_CTL_TILT_MIN_RAD, QZ_CTL_TILT_MAX_RAD) ||
+        !in_range(s->stab_yaw_rate_rad_s, QZ_CTL_RATE_LIMIT_MIN_RAD_S, QZ_CTL_RATE_LIMIT_MAX_RAD_S) ||
+        !in_range(s->thrust_model_factor, 0.0f, 1.0f)) {
         return QZ_ERR_ARG;
     }
     return QZ_OK;

@@ -187,8 +187,79 @@ static void the_supervisors_table_ranges_are_the_ones_it_checks(void)
     QZ_CHECK(qz_supervisor_init(&sup, &s) == QZ_ERR_ARG);
 }
 
+/* A module's own check of the settings qz_params_apply made from a parameter set. */
+typedef QzStatus (*ModuleCheck)(const QzVehicleSettings *vs, const QzLinkSettings *ls);
+
+static bool listed(const char *name, const char *const *names)
+{
+    for (; names != NULL && *names != NULL; names++) {
+        if (strcmp(name, *names) == 0) {
+            return true;
+        }
+    }
+    return false;
+}
+
+/* Each end of each table row whose path starts with prefix (NULL: the vehicle's own fields, whose
+ * paths have no '.'), the rows in skip (NULL-terminated) apart, set alone on the defaults: it must
+ * be taken by qz_params_apply and by the module's check, so a table wider than its module fails.
+ * Returns the number of rows tried. */
+static int table_ends_are_taken(const char *prefix, const char *const *skip, ModuleCheck check)
+{
+    int rows = 0;
+    for (size_t i = 0; i < qz_params_count(); i++) {
+        QzParamInfo info;
+        QZ_CHECK(qz_params_info(i, &info) == QZ_OK);
+        bool mine = prefix != NULL ? strncmp(info.path, prefix, strlen(prefix)) == 0 : strchr(info.path, '.') == NULL;
+        if (!mine || listed(info.name, skip)) {
+            continue;
+        }
+        rows++;
+        const float ends[2] = {info.min_value, info.max_value};
+        for (int e = 0; e < 2; e++) {
+            QzParams p;
+            qz_params_defaults(&p);
+            QZ_CHECK(qz_params_set(&p, i, ends[e]) == QZ_OK);
+            QzVehicleSettings vs = qz_vehicle_default_settings();
+            QzLinkSettings ls = qz_link_default_settings();
+            bool applied = qz_params_apply(&p, &vs, &ls) == QZ_OK;
+            bool checked = applied && check(&vs, &ls) == QZ_OK;
+            if (!checked) {
+                printf("  %s = %.9g refused by %s\n", info.name, (double)ends[e],
+                       applied ? "its module's check" : "qz_params_apply");
+            }
+            QZ_CHECK(checked);
+        }
+    }
+    return rows;
+}
+
+static QzStatus control_check(const QzVehicleSettings *vs, const QzLinkSettings *ls)
+{
+    (void)ls;
+    return qz_control_check_settings(&vs->control);
+}
+
+/* The controller's ranges are declared once (qz_control.h). CTL_D_CUTOFF was [0.1, 1000] Hz in
+ * the table and [0.1, 1e5] Hz in qz_control_check_settings; the table's holds. CTL_ATT_P_R/P and
+ * CTL_RATE_P_R/P started at 0 in the table, which the controller refuses (roll and pitch need
+ * feedback); they start at QZ_CTL_FEEDBACK_MIN now. CTL_D_CUTOFF's upper end is also coupled to
+ * the loop rate (below Nyquist, qz_control_init), but the check and the vehicle take it at any
+ * rate: the controller is then unavailable, not refused. */
+static void the_controllers_table_ranges_are_the_ones_it_checks(void)
+{
+    QZ_CHECK(table_ends_are_taken("control.", NULL, control_check) == 28);
+    QzControlSettings s = qz_control_default_settings();
+    s.d_cutoff_hz = 1001.0f; /* outside the table's range: the controller refuses it too */
+    QZ_CHECK(qz_control_check_settings(&s) == QZ_ERR_ARG);
+    s = qz_control_default_settings();
+    s.att_p[0] = 0.0f;
+    QZ_CHECK(qz_control_check_settings(&s) == QZ_ERR_ARG);
+}
+
 int main(void)
 {
+    QZ_RUN(the_controllers_table_ranges_are_the_ones_it_checks);
     QZ_RUN(the_supervisors_table_ranges_are_the_ones_it_checks);
     QZ_RUN(describe_is_info_without_the_default);
     QZ_RUN(every_name_is_short_unique_and_found_again);

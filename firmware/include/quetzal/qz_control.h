@@ -39,6 +39,24 @@
 /* Axis bits of QzControl's saturation input: roll, pitch, yaw (body x, y, z). */
 enum { QZ_CONTROL_SAT_ROLL = 1, QZ_CONTROL_SAT_PITCH = 2, QZ_CONTROL_SAT_YAW = 4 };
 
+/* The range of each setting, declared once: qz_control_check_settings checks against these, and
+ * the parameter table (qz_params.c) offers the same bounds to the ground station. Gains and limits
+ * start at 0 (off) but for roll and pitch, which need feedback to stay up: their att_p and rate_p
+ * start at QZ_CTL_FEEDBACK_MIN. thrust_model_factor is in [0, 1]. */
+#define QZ_CTL_FEEDBACK_MIN 1e-9f
+#define QZ_CTL_ATT_P_MAX 1000.0f          /* 1/s */
+#define QZ_CTL_RATE_LIMIT_MIN_RAD_S 1e-3f /* rate_max_rad_s, stab_yaw_rate_rad_s, acro_rate_rad_s */
+#define QZ_CTL_RATE_LIMIT_MAX_RAD_S 100.0f
+#define QZ_CTL_RATE_P_MAX 100.0f          /* N*m/(rad/s) */
+#define QZ_CTL_RATE_I_MAX 1000.0f         /* N*m/rad */
+#define QZ_CTL_RATE_D_MAX 10.0f           /* N*m/(rad/s^2) */
+#define QZ_CTL_RATE_FF_MAX 100.0f         /* N*m/(rad/s) */
+#define QZ_CTL_I_LIMIT_MAX_NM 100.0f
+#define QZ_CTL_D_CUTOFF_MIN_HZ 0.1f       /* and below the loop's Nyquist frequency (qz_control_init) */
+#define QZ_CTL_D_CUTOFF_MAX_HZ 1000.0f
+#define QZ_CTL_TILT_MIN_RAD 1e-3f
+#define QZ_CTL_TILT_MAX_RAD 1.5707964f    /* pi/2 */
+
 typedef struct {
     /* Attitude loop: body-rate setpoint per rad of error, 1/s (roll, pitch, yaw) */
     float att_p[3];
@@ -82,8 +100,9 @@ typedef struct {
 QzControlSettings qz_control_default_settings(void);
 
 /*
- * QZ_ERR_ARG when a setting is not finite or out of range: gains >= 0 (att_p, rate_p > 0 on
- * roll and pitch), limits > 0, 0 < d_cutoff_hz, max_tilt_rad in (0, pi/2], k in [0, 1].
+ * QZ_ERR_ARG when a setting is not finite or outside its QZ_CTL_* range above: gains >= 0 (att_p,
+ * rate_p > 0 on roll and pitch), limits > 0, d_cutoff_hz in [0.1, 1000], max_tilt_rad in
+ * (0, pi/2], k in [0, 1].
  */
 QzStatus qz_control_check_settings(const QzControlSettings *settings);
 
