@@ -47,13 +47,15 @@ static float duty_scale(const QzEscSettings *s, float frame_hz)
 static QzStatus check_common(const QzEscSettings *s)
 {
     if ((s->protocol != QZ_ESC_PWM && s->protocol != QZ_ESC_PWM400 && s->protocol != QZ_ESC_ONESHOT125) ||
-        !(s->rate_hz >= 1.0f && s->rate_hz <= 500.0f) || !(s->stop_duty_pct > 0.0f) ||
-        !(s->oneshot_rate_hz == 0.0f || (s->oneshot_rate_hz >= 1.0f && s->oneshot_rate_hz <= 4000.0f))) {
+        !(s->rate_hz >= QZ_ESC_RATE_MIN_HZ && s->rate_hz <= QZ_ESC_RATE_MAX_HZ) ||
+        !(s->stop_duty_pct >= QZ_ESC_DUTY_MIN_PCT) ||
+        !(s->oneshot_rate_hz == 0.0f ||
+          (s->oneshot_rate_hz >= QZ_ESC_ONESHOT_RATE_MIN_HZ && s->oneshot_rate_hz <= QZ_ESC_ONESHOT_RATE_MAX_HZ))) {
         return QZ_ERR_ARG;
     }
     for (int i = 0; i < QZ_MOTOR_COUNT; i++) {
         if (!(s->stop_duty_pct <= s->min_duty_pct[i] && s->min_duty_pct[i] < s->max_duty_pct[i] &&
-              s->max_duty_pct[i] <= 90.0f)) {
+              s->max_duty_pct[i] <= QZ_ESC_DUTY_MAX_PCT)) {
             return QZ_ERR_ARG;
         }
     }
@@ -65,7 +67,7 @@ static QzStatus check_frame(const QzEscSettings *s, float frame_hz)
 {
     float scale = duty_scale(s, frame_hz);
     for (int i = 0; i < QZ_MOTOR_COUNT; i++) {
-        if (!(s->max_duty_pct[i] * scale <= 90.0f)) {
+        if (!(s->max_duty_pct[i] * scale <= QZ_ESC_DUTY_MAX_PCT)) {
             return QZ_ERR_ARG;
         }
     }

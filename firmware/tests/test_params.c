@@ -257,8 +257,44 @@ static void the_controllers_table_ranges_are_the_ones_it_checks(void)
     QZ_CHECK(qz_control_check_settings(&s) == QZ_ERR_ARG);
 }
 
+static QzStatus esc_check(const QzVehicleSettings *vs, const QzLinkSettings *ls)
+{
+    (void)ls;
+    return qz_esc_check_settings(&vs->esc);
+}
+
+/* The ESC's ranges are declared once (qz_esc.h). ESC_STOP_DUTY was [0.1, 90] % in the table and
+ * (0, min duty] in qz_esc_check_settings; the table's lower end holds. Skipped: the duties, each
+ * bound to the others (stop <= min < max), so that no end is a set alone; their common ends are
+ * tried together below. ESC_OS_RATE's ends are tried; between 0 (one frame per tick) and
+ * QZ_ESC_ONESHOT_RATE_MIN_HZ the check refuses what the row cannot leave out. */
+static void the_escs_table_ranges_are_the_ones_it_checks(void)
+{
+    static const char *const coupled[] = {"ESC_STOP_DUTY", "ESC_MIN_DUTY1", "ESC_MIN_DUTY2", "ESC_MIN_DUTY3",
+                                          "ESC_MIN_DUTY4", "ESC_MAX_DUTY1", "ESC_MAX_DUTY2", "ESC_MAX_DUTY3",
+                                          "ESC_MAX_DUTY4", NULL};
+    QZ_CHECK(table_ends_are_taken("esc.", coupled, esc_check) == 3);
+    QzParams p;
+    qz_params_defaults(&p);
+    QZ_CHECK(qz_params_set(&p, (size_t)find("ESC_STOP_DUTY"), QZ_ESC_DUTY_MIN_PCT) == QZ_OK);
+    for (int m = 0; m < 4; m++) {
+        char name[16];
+        snprintf(name, sizeof name, "ESC_MIN_DUTY%d", m + 1);
+        QZ_CHECK(qz_params_set(&p, (size_t)find(name), QZ_ESC_DUTY_MIN_PCT) == QZ_OK);
+        snprintf(name, sizeof name, "ESC_MAX_DUTY%d", m + 1);
+        QZ_CHECK(qz_params_set(&p, (size_t)find(name), QZ_ESC_DUTY_MAX_PCT) == QZ_OK);
+    }
+    QzVehicleSettings vs;
+    QzLinkSettings ls;
+    QZ_CHECK(qz_params_apply(&p, &vs, &ls) == QZ_OK && qz_esc_check_settings(&vs.esc) == QZ_OK);
+    QzEscSettings s = qz_esc_default_settings();
+    s.stop_duty_pct = 0.05f; /* below the table's range: the ESC check refuses it too */
+    QZ_CHECK(qz_esc_check_settings(&s) == QZ_ERR_ARG);
+}
+
 int main(void)
 {
+    QZ_RUN(the_escs_table_ranges_are_the_ones_it_checks);
     QZ_RUN(the_controllers_table_ranges_are_the_ones_it_checks);
     QZ_RUN(the_supervisors_table_ranges_are_the_ones_it_checks);
     QZ_RUN(describe_is_info_without_the_default);

@@ -33,6 +33,17 @@ typedef enum {
     QZ_ESC_ONESHOT125 = 2
 } QzEscProtocol;
 
+/* The range of each setting, declared once: qz_esc_check_settings checks against these, and the
+ * parameter table (qz_params.c) offers the same bounds to the ground station. Each duty is also
+ * bound to the others (stop <= min < max) and to its frame (QZ_ESC_DUTY_MAX_PCT of it at most, the
+ * rest the gap the ESC needs to see the pulse end). A OneShot125 rate of 0 is one frame per tick. */
+#define QZ_ESC_RATE_MIN_HZ 1.0f
+#define QZ_ESC_RATE_MAX_HZ 500.0f
+#define QZ_ESC_ONESHOT_RATE_MIN_HZ 1.0f
+#define QZ_ESC_ONESHOT_RATE_MAX_HZ 4000.0f
+#define QZ_ESC_DUTY_MIN_PCT 0.1f
+#define QZ_ESC_DUTY_MAX_PCT 90.0f
+
 typedef struct {
     float rate_hz;                        /* QZ_ESC_PWM frame rate, Hz; the paper: 50. Range [1, 500] */
     /* Pulses as duty %: of the QZ_ESC_PWM frame, or of the 20 ms reference for the others */
@@ -56,8 +67,8 @@ QzEscSettings qz_esc_default_settings(void);
 
 /*
  * QZ_ERR_ARG unless the protocol is known, 1 <= rate_hz <= 500, oneshot_rate_hz is 0 or in
- * [1, 4000] and, for every motor, 0 < stop_duty_pct <= min_duty_pct < max_duty_pct and the max
- * pulse fits the frame with room for the frame gap (at most 90 % of it; for OneShot125 per tick
+ * [1, 4000] and, for every motor, 0.1 <= stop_duty_pct <= min_duty_pct < max_duty_pct <= 90 and the
+ * max pulse fits the frame with room for the frame gap (at most 90 % of it; for OneShot125 per tick
  * this is checked by qz_esc_output_at, which knows the frame).
  */
 QzStatus qz_esc_check_settings(const QzEscSettings *settings);
