@@ -36,20 +36,24 @@ QzGyroSettings qz_acc_default_settings(void)
     return s;
 }
 
+static bool in_range(float x, float lo, float hi) { return x >= lo && x <= hi; } /* false for NaN */
+
 QzStatus qz_gyro_check_settings(const QzGyroSettings *s)
 {
-    if (s->adc_full_scale < 3 || !(s->adc_vref_v > 0.0f && s->adc_vref_v < 100.0f) ||
-        !(s->reading_unit_rad_s > 0.0f && isfinite(s->reading_unit_rad_s)) ||
+    /* adc_full_scale's upper end, QZ_GYRO_FULL_SCALE_MAX, is its type's. */
+    if (s->adc_full_scale < QZ_GYRO_FULL_SCALE_MIN || !in_range(s->adc_vref_v, QZ_GYRO_VREF_MIN_V, QZ_GYRO_VREF_MAX_V) ||
+        !in_range(s->reading_unit_rad_s, QZ_GYRO_READING_UNIT_MIN, QZ_GYRO_READING_UNIT_MAX) ||
         2u * s->rail_margin_counts >= s->adc_full_scale) {
         return QZ_ERR_ARG;
     }
     for (int i = 0; i < 3; i++) {
-        if (!isfinite(s->zero_rate_v[i]) || !isfinite(s->cal_bias[i]) ||
-            !(fabsf(s->sensitivity_v_per_unit[i]) > 0.0f && isfinite(s->sensitivity_v_per_unit[i]))) {
+        if (!in_range(s->zero_rate_v[i], 0.0f, QZ_GYRO_ZERO_RATE_MAX_V) ||
+            !in_range(s->cal_bias[i], -QZ_GYRO_CAL_BIAS_MAX, QZ_GYRO_CAL_BIAS_MAX) ||
+            !in_range(s->sensitivity_v_per_unit[i], QZ_GYRO_SENSITIVITY_MIN, QZ_GYRO_SENSITIVITY_MAX)) {
             return QZ_ERR_ARG;
         }
         for (int j = 0; j < 3; j++) {
-            if (!isfinite(s->cal_matrix[i][j])) {
+            if (!in_range(s->cal_matrix[i][j], -QZ_GYRO_CAL_MATRIX_MAX, QZ_GYRO_CAL_MATRIX_MAX)) {
                 return QZ_ERR_ARG;
             }
         }

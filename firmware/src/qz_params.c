@@ -46,23 +46,23 @@ typedef struct {
 
 /* The analog front end of one sensor (qz_gyro): calibration matrix and bias, zero-rate output,
  * sensitivity, ADC reference and full scale, reading unit. */
+#define CAL_M(P, s, i, j, name) VF(P name, s.cal_matrix[i][j], "", -QZ_GYRO_CAL_MATRIX_MAX, QZ_GYRO_CAL_MATRIX_MAX)
 #define SENSOR(P, s, bias_unit, sens_unit)                                                        \
-    VF(P "M00", s.cal_matrix[0][0], "", -10.0f, 10.0f), VF(P "M01", s.cal_matrix[0][1], "", -10.0f, 10.0f), \
-    VF(P "M02", s.cal_matrix[0][2], "", -10.0f, 10.0f), VF(P "M10", s.cal_matrix[1][0], "", -10.0f, 10.0f), \
-    VF(P "M11", s.cal_matrix[1][1], "", -10.0f, 10.0f), VF(P "M12", s.cal_matrix[1][2], "", -10.0f, 10.0f), \
-    VF(P "M20", s.cal_matrix[2][0], "", -10.0f, 10.0f), VF(P "M21", s.cal_matrix[2][1], "", -10.0f, 10.0f), \
-    VF(P "M22", s.cal_matrix[2][2], "", -10.0f, 10.0f),                                            \
-    VF(P "B0", s.cal_bias[0], bias_unit, -1000.0f, 1000.0f),                                       \
-    VF(P "B1", s.cal_bias[1], bias_unit, -1000.0f, 1000.0f),                                       \
-    VF(P "B2", s.cal_bias[2], bias_unit, -1000.0f, 1000.0f),                                       \
-    VF(P "Z0", s.zero_rate_v[0], "V", 0.0f, 10.0f), VF(P "Z1", s.zero_rate_v[1], "V", 0.0f, 10.0f), \
-    VF(P "Z2", s.zero_rate_v[2], "V", 0.0f, 10.0f),                                                \
-    VF(P "S0", s.sensitivity_v_per_unit[0], sens_unit, 1e-6f, 1.0f),                               \
-    VF(P "S1", s.sensitivity_v_per_unit[1], sens_unit, 1e-6f, 1.0f),                               \
-    VF(P "S2", s.sensitivity_v_per_unit[2], sens_unit, 1e-6f, 1.0f),                               \
-    VF(P "VREF", s.adc_vref_v, "V", 0.5f, 50.0f),                                                  \
-    VI(P "FS", s.adc_full_scale, CT_UINT, 3.0f, 65535.0f),                                         \
-    VF(P "UNIT", s.reading_unit_rad_s, "", 1e-6f, 100.0f)
+    CAL_M(P, s, 0, 0, "M00"), CAL_M(P, s, 0, 1, "M01"), CAL_M(P, s, 0, 2, "M02"),                \
+    CAL_M(P, s, 1, 0, "M10"), CAL_M(P, s, 1, 1, "M11"), CAL_M(P, s, 1, 2, "M12"),                \
+    CAL_M(P, s, 2, 0, "M20"), CAL_M(P, s, 2, 1, "M21"), CAL_M(P, s, 2, 2, "M22"),                \
+    VF(P "B0", s.cal_bias[0], bias_unit, -QZ_GYRO_CAL_BIAS_MAX, QZ_GYRO_CAL_BIAS_MAX),            \
+    VF(P "B1", s.cal_bias[1], bias_unit, -QZ_GYRO_CAL_BIAS_MAX, QZ_GYRO_CAL_BIAS_MAX),            \
+    VF(P "B2", s.cal_bias[2], bias_unit, -QZ_GYRO_CAL_BIAS_MAX, QZ_GYRO_CAL_BIAS_MAX),            \
+    VF(P "Z0", s.zero_rate_v[0], "V", 0.0f, QZ_GYRO_ZERO_RATE_MAX_V),                             \
+    VF(P "Z1", s.zero_rate_v[1], "V", 0.0f, QZ_GYRO_ZERO_RATE_MAX_V),                             \
+    VF(P "Z2", s.zero_rate_v[2], "V", 0.0f, QZ_GYRO_ZERO_RATE_MAX_V),                             \
+    VF(P "S0", s.sensitivity_v_per_unit[0], sens_unit, QZ_GYRO_SENSITIVITY_MIN, QZ_GYRO_SENSITIVITY_MAX), \
+    VF(P "S1", s.sensitivity_v_per_unit[1], sens_unit, QZ_GYRO_SENSITIVITY_MIN, QZ_GYRO_SENSITIVITY_MAX), \
+    VF(P "S2", s.sensitivity_v_per_unit[2], sens_unit, QZ_GYRO_SENSITIVITY_MIN, QZ_GYRO_SENSITIVITY_MAX), \
+    VF(P "VREF", s.adc_vref_v, "V", QZ_GYRO_VREF_MIN_V, QZ_GYRO_VREF_MAX_V),                      \
+    VI(P "FS", s.adc_full_scale, CT_UINT, (float)QZ_GYRO_FULL_SCALE_MIN, (float)QZ_GYRO_FULL_SCALE_MAX), \
+    VF(P "UNIT", s.reading_unit_rad_s, "", QZ_GYRO_READING_UNIT_MIN, QZ_GYRO_READING_UNIT_MAX)
 
 /* One parameter per axis of a roll/pitch/yaw triple: NAME_R, NAME_P, NAME_Y. */
 #define CTL3(P, f, unit, lo, hi) \

@@ -292,8 +292,37 @@ static void the_escs_table_ranges_are_the_ones_it_checks(void)
     QZ_CHECK(qz_esc_check_settings(&s) == QZ_ERR_ARG);
 }
 
+static QzStatus gyro_check(const QzVehicleSettings *vs, const QzLinkSettings *ls)
+{
+    (void)ls;
+    return qz_gyro_check_settings(&vs->gyro);
+}
+
+static QzStatus acc_check(const QzVehicleSettings *vs, const QzLinkSettings *ls)
+{
+    (void)ls;
+    return qz_gyro_check_settings(&vs->acc);
+}
+
+/* The front end's ranges are declared once (qz_gyro.h), for the gyro and the accelerometer alike.
+ * The table held CAL_*_M [-10, 10], B [-1000, 1000], Z [0, 10] V, S [1e-6, 1], VREF [0.5, 50] V and
+ * UNIT [1e-6, 100]; qz_gyro_check_settings only asked for finite values, a non-zero sensitivity of
+ * either sign, VREF in (0, 100) V and UNIT > 0. The table's hold. */
+static void the_front_ends_table_ranges_are_the_ones_it_checks(void)
+{
+    QZ_CHECK(table_ends_are_taken("gyro.", NULL, gyro_check) == 21);
+    QZ_CHECK(table_ends_are_taken("acc.", NULL, acc_check) == 21);
+    QzGyroSettings s = qz_gyro_default_settings();
+    s.sensitivity_v_per_unit[1] = -s.sensitivity_v_per_unit[1]; /* outside the table's range: refused too */
+    QZ_CHECK(qz_gyro_check_settings(&s) == QZ_ERR_ARG);
+    s = qz_gyro_default_settings();
+    s.cal_matrix[2][0] = 10.5f;
+    QZ_CHECK(qz_gyro_check_settings(&s) == QZ_ERR_ARG);
+}
+
 int main(void)
 {
+    QZ_RUN(the_front_ends_table_ranges_are_the_ones_it_checks);
     QZ_RUN(the_escs_table_ranges_are_the_ones_it_checks);
     QZ_RUN(the_controllers_table_ranges_are_the_ones_it_checks);
     QZ_RUN(the_supervisors_table_ranges_are_the_ones_it_checks);

@@ -20,6 +20,23 @@
 #include "qz_math.h"
 #include "qz_status.h"
 
+/* The range of each setting, declared once: qz_gyro_check_settings checks against these, and the
+ * parameter table (qz_params.c) offers the same bounds to the ground station (CAL_GYRO_*, and
+ * CAL_ACC_* for the accelerometer, which has the same front end). Each cal_matrix entry is within
+ * +-QZ_GYRO_CAL_MATRIX_MAX and each cal_bias within +-QZ_GYRO_CAL_BIAS_MAX; a sensitivity is
+ * positive (a sensor mounted the other way round is a sign in cal_matrix). */
+#define QZ_GYRO_FULL_SCALE_MIN 3          /* counts: a rail each side and one count between */
+#define QZ_GYRO_FULL_SCALE_MAX 65535      /* counts: the field's type */
+#define QZ_GYRO_VREF_MIN_V 0.5f
+#define QZ_GYRO_VREF_MAX_V 50.0f
+#define QZ_GYRO_ZERO_RATE_MAX_V 10.0f     /* from 0 V */
+#define QZ_GYRO_SENSITIVITY_MIN 1e-6f     /* V per reading unit */
+#define QZ_GYRO_SENSITIVITY_MAX 1.0f
+#define QZ_GYRO_READING_UNIT_MIN 1e-6f    /* SI units per reading unit */
+#define QZ_GYRO_READING_UNIT_MAX 100.0f
+#define QZ_GYRO_CAL_BIAS_MAX 1000.0f      /* reading units */
+#define QZ_GYRO_CAL_MATRIX_MAX 10.0f      /* SI units per reading unit */
+
 typedef struct {
     uint16_t adc_full_scale;          /* counts at adc_vref_v; 1023 for a 10-bit ADC */
     float adc_vref_v;                 /* ADC reference voltage, V */
@@ -52,7 +69,8 @@ QzGyroSettings qz_gyro_default_settings(void);
  */
 QzGyroSettings qz_acc_default_settings(void);
 
-/* QZ_ERR_ARG when a setting is out of range or not finite. */
+/* QZ_ERR_ARG when a setting is not finite or outside its QZ_GYRO_* range above, or the rail
+ * margins leave no count between them. */
 QzStatus qz_gyro_check_settings(const QzGyroSettings *settings);
 
 /*
