@@ -13,9 +13,9 @@ QzMixerSettings qz_mixer_default_settings(void)
 QzStatus qz_mixer_init(QzMixer *mixer, const QzMixerSettings *s)
 {
     if ((s->frame != QZ_FRAME_PLUS && s->frame != QZ_FRAME_X) ||
-        !(s->arm_length_m > 0.0f && s->arm_length_m < 10.0f) ||
-        !(s->torque_to_thrust_m > 0.0f && s->torque_to_thrust_m < 1.0f) ||
-        !(s->max_thrust_n > 0.0f && s->max_thrust_n < 1e4f)) {
+        !(s->arm_length_m >= QZ_MIX_ARM_MIN_M && s->arm_length_m <= QZ_MIX_ARM_MAX_M) ||
+        !(s->torque_to_thrust_m >= QZ_MIX_YAW_K_MIN_M && s->torque_to_thrust_m <= QZ_MIX_YAW_K_MAX_M) ||
+        !(s->max_thrust_n >= QZ_MIX_THRUST_MIN_N && s->max_thrust_n <= QZ_MIX_THRUST_MAX_N)) {
         return QZ_ERR_ARG;
     }
     /* Rotor 1 first, going clockwise seen from above (through +y, right, in FRD). */

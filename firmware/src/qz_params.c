@@ -113,9 +113,9 @@ static const Entry kTable[] = {
     VI("CTL_RATE_DIV", control_divider, CT_UINT, 1.0f, 16.0f),
     /* The mixer ("+" or "X", arm, kM/kF, full thrust per rotor, air mode). */
     VI("MIX_FRAME", mixer.frame, CT_ENUM, 0.0f, 1.0f),
-    VF("MIX_ARM_LEN", mixer.arm_length_m, "m", 0.01f, 5.0f),
-    VF("MIX_YAW_K", mixer.torque_to_thrust_m, "m", 1e-5f, 1.0f),
-    VF("MIX_MAX_THRUST", mixer.max_thrust_n, "N", 0.01f, 1000.0f),
+    VF("MIX_ARM_LEN", mixer.arm_length_m, "m", QZ_MIX_ARM_MIN_M, QZ_MIX_ARM_MAX_M),
+    VF("MIX_YAW_K", mixer.torque_to_thrust_m, "m", QZ_MIX_YAW_K_MIN_M, QZ_MIX_YAW_K_MAX_M),
+    VF("MIX_MAX_THRUST", mixer.max_thrust_n, "N", QZ_MIX_THRUST_MIN_N, QZ_MIX_THRUST_MAX_N),
     VI("MIX_AIRMODE", mixer.allow_collective_raise, CT_BOOL, 0.0f, 1.0f),
     /* The supervisor (qz_supervisor): arming checks, failsafes and their actions, motor-test caps. */
     VI("ARM_CHECKS", supervisor.arm_checks, CT_UINT, 0.0f, 255.0f),

@@ -320,8 +320,28 @@ static void the_front_ends_table_ranges_are_the_ones_it_checks(void)
     QZ_CHECK(qz_gyro_check_settings(&s) == QZ_ERR_ARG);
 }
 
+static QzStatus mixer_check(const QzVehicleSettings *vs, const QzLinkSettings *ls)
+{
+    (void)ls;
+    QzMixer m;
+    return qz_mixer_init(&m, &vs->mixer);
+}
+
+/* The mixer's ranges are declared once (qz_mixer.h). The table held MIX_ARM_LEN [0.01, 5] m,
+ * MIX_YAW_K [1e-5, 1] m and MIX_MAX_THRUST [0.01, 1000] N; qz_mixer_init took (0, 10) m, (0, 1) m
+ * and (0, 1e4) N, so it refused the table's MIX_YAW_K = 1: the table's hold. */
+static void the_mixers_table_ranges_are_the_ones_it_checks(void)
+{
+    QZ_CHECK(table_ends_are_taken("mixer.", NULL, mixer_check) == 5);
+    QzMixerSettings s = qz_mixer_default_settings();
+    QzMixer m;
+    s.arm_length_m = 6.0f; /* outside the table's range: the mixer refuses it too */
+    QZ_CHECK(qz_mixer_init(&m, &s) == QZ_ERR_ARG);
+}
+
 int main(void)
 {
+    QZ_RUN(the_mixers_table_ranges_are_the_ones_it_checks);
     QZ_RUN(the_front_ends_table_ranges_are_the_ones_it_checks);
     QZ_RUN(the_escs_table_ranges_are_the_ones_it_checks);
     QZ_RUN(the_controllers_table_ranges_are_the_ones_it_checks);

@@ -36,6 +36,15 @@ typedef enum {
     QZ_SPIN_CCW = -1
 } QzSpin;
 
+/* The range of each setting, declared once: qz_mixer_init checks against these, and the parameter
+ * table (qz_params.c) offers the same bounds to the ground station. */
+#define QZ_MIX_ARM_MIN_M 0.01f
+#define QZ_MIX_ARM_MAX_M 5.0f
+#define QZ_MIX_YAW_K_MIN_M 1e-5f
+#define QZ_MIX_YAW_K_MAX_M 1.0f
+#define QZ_MIX_THRUST_MIN_N 0.01f
+#define QZ_MIX_THRUST_MAX_N 1000.0f
+
 typedef struct {
     QzFrame frame;
     float arm_length_m;            /* centre to rotor axis, m */
@@ -68,7 +77,7 @@ typedef struct {
 /* The GAUI 330X "+" layout of docs/airframe.md. */
 QzMixerSettings qz_mixer_default_settings(void);
 
-/* QZ_ERR_ARG (mixer untouched) on a bad frame or non-positive lengths/thrust. */
+/* QZ_ERR_ARG (mixer untouched) on a bad frame or a length or thrust outside its QZ_MIX_* range. */
 QzStatus qz_mixer_init(QzMixer *mixer, const QzMixerSettings *settings);
 
 /*
