@@ -53,13 +53,14 @@ QzPaperAttitudeSettings qz_paper_attitude_default_settings(void)
 
 QzStatus qz_paper_attitude_check_settings(const QzPaperAttitudeSettings *s)
 {
-    if (!(s->step_s > 0.0f && s->step_s <= 10.0f)) {
+    if (!(s->step_s >= QZ_RK4_STEP_MIN_S && s->step_s <= QZ_RK4_STEP_MAX_S)) {
         return QZ_ERR_ARG;
     }
     if (s->rates != QZ_RK4_HOLD && s->rates != QZ_RK4_LINEAR) {
         return QZ_ERR_ARG;
     }
-    if (!(s->max_dt_s > 0.0f && s->max_dt_s <= 3600.0f) || s->max_dt_s / s->step_s > kMaxSubsteps) {
+    if (!(s->max_dt_s >= QZ_RK4_MAX_DT_MIN_S && s->max_dt_s <= QZ_RK4_MAX_DT_MAX_S) ||
+        s->max_dt_s / s->step_s > kMaxSubsteps) {
         return QZ_ERR_ARG;
     }
     return QZ_OK;

@@ -339,8 +339,27 @@ static void the_mixers_table_ranges_are_the_ones_it_checks(void)
     QZ_CHECK(qz_mixer_init(&m, &s) == QZ_ERR_ARG);
 }
 
+static QzStatus paper_attitude_check(const QzVehicleSettings *vs, const QzLinkSettings *ls)
+{
+    (void)ls;
+    return qz_paper_attitude_check_settings(&vs->attitude);
+}
+
+/* The paper's integrator's ranges are declared once (qz_paper_attitude.h). The table held
+ * EST_RK4_STEP [1e-4, 10] s and EST_RK4_MAX_DT [1e-3, 100] s; the check took (0, 10] s and
+ * (0, 3600] s: the table's hold. The two rows are also bound to each other (at most 10000 steps per
+ * sample), but each end alone, on the other's default, is within that. */
+static void the_paper_integrators_table_ranges_are_the_ones_it_checks(void)
+{
+    QZ_CHECK(table_ends_are_taken("attitude.", NULL, paper_attitude_check) == 3);
+    QzPaperAttitudeSettings s = qz_paper_attitude_default_settings();
+    s.max_dt_s = 200.0f; /* outside the table's range: the integrator refuses it too */
+    QZ_CHECK(qz_paper_attitude_check_settings(&s) == QZ_ERR_ARG);
+}
+
 int main(void)
 {
+    QZ_RUN(the_paper_integrators_table_ranges_are_the_ones_it_checks);
     QZ_RUN(the_mixers_table_ranges_are_the_ones_it_checks);
     QZ_RUN(the_front_ends_table_ranges_are_the_ones_it_checks);
     QZ_RUN(the_escs_table_ranges_are_the_ones_it_checks);

@@ -27,10 +27,19 @@ typedef enum {
     QZ_RK4_LINEAR = 1
 } QzRk4Rates;
 
+/* The range of each setting, declared once: qz_paper_attitude_check_settings checks against these,
+ * and the parameter table (qz_params.c) offers the same bounds to the ground station. The two are
+ * also bound to each other: at most 10000 RK4 steps per sample, max_dt_s / step_s <= 10000. */
+#define QZ_RK4_STEP_MIN_S 1e-4f
+#define QZ_RK4_STEP_MAX_S 10.0f
+#define QZ_RK4_MAX_DT_MIN_S 1e-3f
+#define QZ_RK4_MAX_DT_MAX_S 100.0f
+
 typedef struct {
-    float step_s;      /* RK4 step h, s; the paper: 0.1. Range (0, 10] */
+    float step_s;      /* RK4 step h, s; the paper: 0.1. Range [1e-4, 10] */
     QzRk4Rates rates;  /* how rates between samples are obtained */
-    float max_dt_s;    /* a sample interval above this is refused (QZ_ERR_TIME), s; default 1 */
+    float max_dt_s;    /* a sample interval above this is refused (QZ_ERR_TIME), s; default 1.
+                          Range [1e-3, 100] */
 } QzPaperAttitudeSettings;
 
 typedef struct {
@@ -44,7 +53,8 @@ typedef struct {
 /* The paper's settings: h = 0.1 s, hold, max_dt 1 s. */
 QzPaperAttitudeSettings qz_paper_attitude_default_settings(void);
 
-/* QZ_ERR_ARG when a setting is out of range or not finite. */
+/* QZ_ERR_ARG when a setting is not finite or outside its QZ_RK4_* range, or a sample interval of
+ * max_dt_s would take more than 10000 steps. */
 QzStatus qz_paper_attitude_check_settings(const QzPaperAttitudeSettings *settings);
 
 /* Starts at `initial`; QZ_ERR_ARG (state untouched) on bad settings or angles. */
