@@ -108,9 +108,9 @@ static const Entry kTable[] = {
     VF("EST_RK4_STEP", attitude.step_s, "s", QZ_RK4_STEP_MIN_S, QZ_RK4_STEP_MAX_S),
     VI("EST_RK4_RATES", attitude.rates, CT_ENUM, 0.0f, 1.0f),
     VF("EST_RK4_MAX_DT", attitude.max_dt_s, "s", QZ_RK4_MAX_DT_MIN_S, QZ_RK4_MAX_DT_MAX_S),
-    VF("IMU_RATE", imu_rate_hz, "Hz", 1.0f, 10000.0f),
-    VI("EST_RATE_DIV", ahrs_divider, CT_UINT, 1.0f, 16.0f),
-    VI("CTL_RATE_DIV", control_divider, CT_UINT, 1.0f, 16.0f),
+    VF("IMU_RATE", imu_rate_hz, "Hz", QZ_VEHICLE_RATE_MIN_HZ, QZ_VEHICLE_RATE_MAX_HZ),
+    VI("EST_RATE_DIV", ahrs_divider, CT_UINT, (float)QZ_VEHICLE_DIVIDER_MIN, (float)QZ_VEHICLE_DIVIDER_MAX),
+    VI("CTL_RATE_DIV", control_divider, CT_UINT, (float)QZ_VEHICLE_DIVIDER_MIN, (float)QZ_VEHICLE_DIVIDER_MAX),
     /* The mixer ("+" or "X", arm, kM/kF, full thrust per rotor, air mode). */
     VI("MIX_FRAME", mixer.frame, CT_ENUM, 0.0f, 1.0f),
     VF("MIX_ARM_LEN", mixer.arm_length_m, "m", QZ_MIX_ARM_MIN_M, QZ_MIX_ARM_MAX_M),
@@ -151,7 +151,7 @@ static const Entry kTable[] = {
     VF("CTL_YAW_RATE", control.stab_yaw_rate_rad_s, "rad/s", QZ_CTL_RATE_LIMIT_MIN_RAD_S, QZ_CTL_RATE_LIMIT_MAX_RAD_S),
     CTL3("CTL_ACRO_", control.acro_rate_rad_s, "rad/s", QZ_CTL_RATE_LIMIT_MIN_RAD_S, QZ_CTL_RATE_LIMIT_MAX_RAD_S),
     VF("MOT_THR_FAC", control.thrust_model_factor, "", 0.0f, 1.0f),
-    VF("BAT_V_REF", battery_ref_v, "V", 0.0f, 100.0f),
+    VF("BAT_V_REF", battery_ref_v, "V", 0.0f, QZ_VEHICLE_BATTERY_REF_MAX_V),
     /* Link-loss failsafe, motor test caps, telemetry rates. */
     LF("FS_LINK_TIMEOUT", failsafe_timeout_s, "s", 0.1f, 60.0f),
     LF("SR_HEARTBEAT", rate_hz[0], "Hz", 0.2f, 10.0f),

@@ -35,14 +35,15 @@ QzStatus qz_vehicle_init(QzVehicle *v, const QzVehicleSettings *s)
     QzMotors motors;
     QzMat3 level_rot;
     /* Validate every stage before touching *v, so a bad set leaves the old vehicle intact. */
-    if (!(s->imu_rate_hz >= 1.0f && s->imu_rate_hz <= 100000.0f) ||
-        s->ahrs_divider < 1u || s->ahrs_divider > 16u || s->control_divider < 1u || s->control_divider > 16u ||
+    if (!(s->imu_rate_hz >= QZ_VEHICLE_RATE_MIN_HZ && s->imu_rate_hz <= QZ_VEHICLE_RATE_MAX_HZ) ||
+        s->ahrs_divider < QZ_VEHICLE_DIVIDER_MIN || s->ahrs_divider > QZ_VEHICLE_DIVIDER_MAX ||
+        s->control_divider < QZ_VEHICLE_DIVIDER_MIN || s->control_divider > QZ_VEHICLE_DIVIDER_MAX ||
         (s->estimator != QZ_ESTIMATOR_QUETZAL && s->estimator != QZ_ESTIMATOR_PAPER) ||
         qz_gyro_check_settings(&s->gyro) != QZ_OK || qz_gyro_check_settings(&s->acc) != QZ_OK ||
         qz_estimate_init(&estimator, s) != QZ_OK ||
         qz_motors_init(&motors, s) != QZ_OK ||
         qz_safety_init(&safety, &s->supervisor) != QZ_OK ||
-        !(s->battery_ref_v >= 0.0f && s->battery_ref_v <= 100.0f) ||
+        !(s->battery_ref_v >= 0.0f && s->battery_ref_v <= QZ_VEHICLE_BATTERY_REF_MAX_V) ||
         qz_flight_init(&flight, s) != QZ_OK ||
         qz_vehicle_level_rotation(s->level_rad, &level_rot) != QZ_OK) {
         return QZ_ERR_ARG;

@@ -357,8 +357,29 @@ static void the_paper_integrators_table_ranges_are_the_ones_it_checks(void)
     QZ_CHECK(qz_paper_attitude_check_settings(&s) == QZ_ERR_ARG);
 }
 
+static QzStatus vehicle_check(const QzVehicleSettings *vs, const QzLinkSettings *ls)
+{
+    (void)ls;
+    QzVehicle v;
+    return qz_vehicle_init(&v, vs);
+}
+
+/* The vehicle's own ranges are declared once (qz_vehicle_settings.h; the board level's is
+ * QZ_LEVEL_MAX_RAD). IMU_RATE was [1, 10000] Hz in the table and [1, 100000] Hz in qz_vehicle_init:
+ * the table's holds. The estimator's tau_acc_s and the controller's D cut-off are bound to the rate
+ * too, but the defaults leave room at either end. */
+static void the_vehicles_table_ranges_are_the_ones_it_checks(void)
+{
+    QZ_CHECK(table_ends_are_taken(NULL, NULL, vehicle_check) == 7);
+    QzVehicleSettings s = qz_vehicle_default_settings();
+    QzVehicle v;
+    s.imu_rate_hz = 20000.0f; /* outside the table's range: the vehicle refuses it too */
+    QZ_CHECK(qz_vehicle_init(&v, &s) == QZ_ERR_ARG);
+}
+
 int main(void)
 {
+    QZ_RUN(the_vehicles_table_ranges_are_the_ones_it_checks);
     QZ_RUN(the_paper_integrators_table_ranges_are_the_ones_it_checks);
     QZ_RUN(the_mixers_table_ranges_are_the_ones_it_checks);
     QZ_RUN(the_front_ends_table_ranges_are_the_ones_it_checks);

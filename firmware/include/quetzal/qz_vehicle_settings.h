@@ -85,6 +85,15 @@ typedef enum {
  * not a calibration (the estimator's rest detector and the ranges assume a roughly level board). */
 #define QZ_LEVEL_MAX_RAD 0.35f
 
+/* The range of the vehicle's own settings, declared once: qz_vehicle_init checks against these, and
+ * the parameter table (qz_params.c) offers the same bounds to the ground station (IMU_RATE,
+ * EST_RATE_DIV and CTL_RATE_DIV, BAT_V_REF from 0: off). */
+#define QZ_VEHICLE_RATE_MIN_HZ 1.0f
+#define QZ_VEHICLE_RATE_MAX_HZ 10000.0f
+#define QZ_VEHICLE_DIVIDER_MIN 1
+#define QZ_VEHICLE_DIVIDER_MAX 16
+#define QZ_VEHICLE_BATTERY_REF_MAX_V 100.0f
+
 /* The paper's vehicle: GAUI 330X, its gyros and ESCs, a 1 kHz loop (the paper's 10 Hz is
  * imu_rate_hz = 10), estimator and controller every tick, Quetzal's estimator (the paper's RK4 with
  * h = 0.1 s selectable), a 1 MHz 32-bit timer. */
