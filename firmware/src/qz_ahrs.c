@@ -49,6 +49,28 @@ static float one_pole(float tau, float dt) { return 1.0f - expf(-dt / tau); }
 static bool positive(float x) { return x > 0.0f && isfinite(x); }
 static bool non_negative(float x) { return x >= 0.0f && isfinite(x); }
 
+static bool in_range(float x, float lo, float hi) { return x >= lo && x <= hi; } /* false for NaN */
+
+QzStatus qz_ahrs_check_settings(const QzAhrsSettings *s)
+{
+    if (!in_range(s->tau_acc_s, QZ_AHRS_TAU_ACC_MIN_S, QZ_AHRS_TAU_ACC_MAX_S) ||
+        !in_range(s->tau_rate_ref_rad_s, 0.0f, QZ_AHRS_TAU_RATE_MAX_RAD_S) ||
+        !in_range(s->bias_tau_rest_s, QZ_AHRS_BIAS_TAU_REST_MIN_S, QZ_AHRS_BIAS_TAU_REST_MAX_S) ||
+        !in_range(s->bias_tau_motion_s, 0.0f, QZ_AHRS_BIAS_TAU_MOTION_MAX_S) ||
+        !in_range(s->bias_max_rad_s, 0.0f, QZ_AHRS_BIAS_LIMIT_MAX_RAD_S) ||
+        !in_range(s->rest_gyr_rad_s, QZ_AHRS_REST_GYR_MIN_RAD_S, QZ_AHRS_REST_GYR_MAX_RAD_S) ||
+        !in_range(s->rest_acc_mps2, QZ_AHRS_REST_ACC_MIN_MPS2, QZ_AHRS_REST_ACC_MAX_MPS2) ||
+        !in_range(s->rest_time_s, 0.0f, QZ_AHRS_REST_TIME_MAX_S) ||
+        !in_range(s->rest_filter_tau_s, QZ_AHRS_REST_TAU_MIN_S, QZ_AHRS_REST_TAU_MAX_S) ||
+        !in_range(s->acc_range_mps2, QZ_AHRS_ACC_RANGE_MIN_MPS2, QZ_AHRS_ACC_RANGE_MAX_MPS2) ||
+        !in_range(s->gyro_range_rad_s, QZ_AHRS_GYRO_RANGE_MIN_RAD_S, QZ_AHRS_GYRO_RANGE_MAX_RAD_S) ||
+        !in_range(s->gravity_mps2, QZ_AHRS_GRAVITY_MIN_MPS2, QZ_AHRS_GRAVITY_MAX_MPS2) ||
+        !in_range(s->latency_s, 0.0f, QZ_AHRS_LATENCY_MAX_S)) {
+        return QZ_ERR_ARG;
+    }
+    return QZ_OK;
+}
+
 QzStatus qz_ahrs_init(QzAhrs *a, const QzAhrsSettings *s, float dt_s)
 {
     if (!(dt_s > 0.0f && dt_s <= 1.0f) || !positive(s->tau_acc_s) || !non_negative(s->tau_rate_ref_rad_s) ||
@@ -56,7 +78,7 @@ QzStatus qz_ahrs_init(QzAhrs *a, const QzAhrsSettings *s, float dt_s)
         !positive(s->rest_gyr_rad_s) || !positive(s->rest_acc_mps2) || !non_negative(s->rest_time_s) ||
         !positive(s->rest_filter_tau_s) || !positive(s->acc_range_mps2) ||
         !positive(s->gyro_range_rad_s) || !positive(s->gravity_mps2) || !non_negative(s->latency_s) ||
-        s->latency_s > 0.1f || s->tau_acc_s < 2.0f * dt_s) {
+        s->latency_s > QZ_AHRS_LATENCY_MAX_S || s->tau_acc_s < 2.0f * dt_s) {
         return QZ_ERR_ARG;
     }
     a->settings = *s;

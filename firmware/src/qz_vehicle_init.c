@@ -40,7 +40,7 @@ QzStatus qz_vehicle_init(QzVehicle *v, const QzVehicleSettings *s)
         s->control_divider < QZ_VEHICLE_DIVIDER_MIN || s->control_divider > QZ_VEHICLE_DIVIDER_MAX ||
         (s->estimator != QZ_ESTIMATOR_QUETZAL && s->estimator != QZ_ESTIMATOR_PAPER) ||
         qz_gyro_check_settings(&s->gyro) != QZ_OK || qz_gyro_check_settings(&s->acc) != QZ_OK ||
-        qz_estimate_init(&estimator, s) != QZ_OK ||
+        qz_ahrs_check_settings(&s->ahrs) != QZ_OK || qz_estimate_init(&estimator, s) != QZ_OK ||
         qz_motors_init(&motors, s) != QZ_OK ||
         qz_safety_init(&safety, &s->supervisor) != QZ_OK ||
         !(s->battery_ref_v >= 0.0f && s->battery_ref_v <= QZ_VEHICLE_BATTERY_REF_MAX_V) ||

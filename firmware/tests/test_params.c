@@ -377,8 +377,36 @@ static void the_vehicles_table_ranges_are_the_ones_it_checks(void)
     QZ_CHECK(qz_vehicle_init(&v, &s) == QZ_ERR_ARG);
 }
 
+static QzStatus ahrs_check(const QzVehicleSettings *vs, const QzLinkSettings *ls)
+{
+    (void)ls;
+    QzAhrs a;
+    if (qz_ahrs_check_settings(&vs->ahrs) != QZ_OK) {
+        return QZ_ERR_ARG;
+    }
+    return qz_ahrs_init(&a, &vs->ahrs, (float)vs->ahrs_divider / vs->imu_rate_hz);
+}
+
+/* The estimator's vehicle ranges are declared once (qz_ahrs.h). The table held every EST_* row
+ * below (EST_TAU_ACC [0.01, 100] s ... EST_GRAVITY [9.7, 9.9] m/s^2); qz_ahrs_init took any positive
+ * (or non-negative) value and still does, for offline work; qz_ahrs_check_settings, which the
+ * vehicle calls, holds the table's ranges. They agreed on EST_LATENCY, [0, 0.1] s. EST_TAU_ACC's
+ * lower end is also bound to the estimator's period (2 of them), within it at the default rate. */
+static void the_estimators_table_ranges_are_the_ones_it_checks(void)
+{
+    QZ_CHECK(table_ends_are_taken("ahrs.", NULL, ahrs_check) == 13);
+    QzAhrsSettings s = qz_ahrs_flight_settings();
+    s.gravity_mps2 = 9.6f; /* outside the table's range: the vehicle's check refuses it too */
+    QZ_CHECK(qz_ahrs_check_settings(&s) == QZ_ERR_ARG);
+    QzVehicleSettings vs = qz_vehicle_default_settings();
+    QzVehicle v;
+    vs.ahrs = s;
+    QZ_CHECK(qz_vehicle_init(&v, &vs) == QZ_ERR_ARG);
+}
+
 int main(void)
 {
+    QZ_RUN(the_estimators_table_ranges_are_the_ones_it_checks);
     QZ_RUN(the_vehicles_table_ranges_are_the_ones_it_checks);
     QZ_RUN(the_paper_integrators_table_ranges_are_the_ones_it_checks);
     QZ_RUN(the_mixers_table_ranges_are_the_ones_it_checks);

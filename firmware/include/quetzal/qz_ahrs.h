@@ -31,6 +31,33 @@
 #include "qz_math.h"
 #include "qz_status.h"
 
+/* The range of each setting on the vehicle, declared once: qz_ahrs_check_settings checks against
+ * these (qz_vehicle_init calls it), and the parameter table (qz_params.c) offers the same bounds to
+ * the ground station (EST_*). Lower ends not named here are 0 (off). qz_ahrs_init itself takes the
+ * estimator's whole domain (positive time constants, thresholds and ranges, the latency up to
+ * QZ_AHRS_LATENCY_MAX_S) for offline work on any log. */
+#define QZ_AHRS_TAU_ACC_MIN_S 0.01f        /* and at least 2 sample periods (qz_ahrs_init) */
+#define QZ_AHRS_TAU_ACC_MAX_S 100.0f
+#define QZ_AHRS_TAU_RATE_MAX_RAD_S 10.0f
+#define QZ_AHRS_BIAS_TAU_REST_MIN_S 0.01f
+#define QZ_AHRS_BIAS_TAU_REST_MAX_S 1000.0f
+#define QZ_AHRS_BIAS_TAU_MOTION_MAX_S 100000.0f
+#define QZ_AHRS_BIAS_LIMIT_MAX_RAD_S 1.0f  /* bias_max_rad_s */
+#define QZ_AHRS_REST_GYR_MIN_RAD_S 1e-4f
+#define QZ_AHRS_REST_GYR_MAX_RAD_S 1.0f
+#define QZ_AHRS_REST_ACC_MIN_MPS2 1e-3f
+#define QZ_AHRS_REST_ACC_MAX_MPS2 10.0f
+#define QZ_AHRS_REST_TIME_MAX_S 60.0f
+#define QZ_AHRS_REST_TAU_MIN_S 0.01f
+#define QZ_AHRS_REST_TAU_MAX_S 10.0f
+#define QZ_AHRS_ACC_RANGE_MIN_MPS2 1.0f
+#define QZ_AHRS_ACC_RANGE_MAX_MPS2 1000.0f
+#define QZ_AHRS_GYRO_RANGE_MIN_RAD_S 0.1f
+#define QZ_AHRS_GYRO_RANGE_MAX_RAD_S 100.0f
+#define QZ_AHRS_GRAVITY_MIN_MPS2 9.7f      /* the Earth's surface, poles to equator and altitude */
+#define QZ_AHRS_GRAVITY_MAX_MPS2 9.9f
+#define QZ_AHRS_LATENCY_MAX_S 0.1f
+
 typedef struct {
     float tau_acc_s;           /* accelerometer low-pass in the quasi-inertial frame, s (without rotation) */
     float tau_rate_ref_rad_s;  /* rotation-adaptive time constant: tau = tau_acc_s (1 + W / this)^(-1/3),
@@ -97,7 +124,14 @@ QzAhrsSettings qz_ahrs_default_settings(void);
  * (converged) after 6 s. docs/attitude.md compares the two. */
 QzAhrsSettings qz_ahrs_flight_settings(void);
 
-/* QZ_ERR_ARG (state untouched) for a bad setting or a sample period outside (0, 1] s. */
+/* QZ_ERR_ARG when a setting is not finite or outside its QZ_AHRS_* range above: the vehicle's
+ * ranges, which qz_vehicle_init and the parameter table hold to. */
+QzStatus qz_ahrs_check_settings(const QzAhrsSettings *settings);
+
+/* QZ_ERR_ARG (state untouched) for a setting outside the estimator's domain (a time constant,
+ * threshold, range or gravity not positive, a latency outside [0, QZ_AHRS_LATENCY_MAX_S]; wider
+ * than qz_ahrs_check_settings, for logs of any sensor), tau_acc_s under two sample periods, or a
+ * sample period outside (0, 1] s. */
 QzStatus qz_ahrs_init(QzAhrs *ahrs, const QzAhrsSettings *settings, float dt_s);
 
 /* Forgets the attitude and the bias; keeps settings. */
