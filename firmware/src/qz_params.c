@@ -153,15 +153,15 @@ static const Entry kTable[] = {
     VF("MOT_THR_FAC", control.thrust_model_factor, "", 0.0f, 1.0f),
     VF("BAT_V_REF", battery_ref_v, "V", 0.0f, QZ_VEHICLE_BATTERY_REF_MAX_V),
     /* Link-loss failsafe, motor test caps, telemetry rates. */
-    LF("FS_LINK_TIMEOUT", failsafe_timeout_s, "s", 0.1f, 60.0f),
-    LF("SR_HEARTBEAT", rate_hz[0], "Hz", 0.2f, 10.0f),
-    LF("SR_SYS_STATUS", rate_hz[1], "Hz", 0.0f, 50.0f),
-    LF("SR_ATTITUDE", rate_hz[2], "Hz", 0.0f, 50.0f),
-    LF("SR_ATTITUDE_Q", rate_hz[3], "Hz", 0.0f, 50.0f),
-    LF("SR_SCALED_IMU", rate_hz[4], "Hz", 0.0f, 50.0f),
-    LF("SR_RAW_IMU", rate_hz[5], "Hz", 0.0f, 50.0f),
-    LF("SR_SERVO_OUT", rate_hz[6], "Hz", 0.0f, 50.0f),
-    LF("SR_BATTERY", rate_hz[7], "Hz", 0.0f, 50.0f),
+    LF("FS_LINK_TIMEOUT", failsafe_timeout_s, "s", QZ_LINK_TIMEOUT_MIN_S, QZ_LINK_TIMEOUT_MAX_S),
+    LF("SR_HEARTBEAT", rate_hz[0], "Hz", QZ_LINK_HEARTBEAT_MIN_HZ, QZ_LINK_HEARTBEAT_MAX_HZ),
+    LF("SR_SYS_STATUS", rate_hz[1], "Hz", 0.0f, QZ_LINK_STREAM_MAX_HZ),
+    LF("SR_ATTITUDE", rate_hz[2], "Hz", 0.0f, QZ_LINK_STREAM_MAX_HZ),
+    LF("SR_ATTITUDE_Q", rate_hz[3], "Hz", 0.0f, QZ_LINK_STREAM_MAX_HZ),
+    LF("SR_SCALED_IMU", rate_hz[4], "Hz", 0.0f, QZ_LINK_STREAM_MAX_HZ),
+    LF("SR_RAW_IMU", rate_hz[5], "Hz", 0.0f, QZ_LINK_STREAM_MAX_HZ),
+    LF("SR_SERVO_OUT", rate_hz[6], "Hz", 0.0f, QZ_LINK_STREAM_MAX_HZ),
+    LF("SR_BATTERY", rate_hz[7], "Hz", 0.0f, QZ_LINK_STREAM_MAX_HZ),
 };
 
 enum { kCount = sizeof kTable / sizeof kTable[0] };
@@ -189,6 +189,22 @@ QzLinkSettings qz_link_default_settings(void)
     s.rate_hz[QZ_STREAM_SERVO_OUTPUT_RAW] = 5.0f;
     s.rate_hz[QZ_STREAM_BATTERY_STATUS] = 1.0f;
     return s;
+}
+
+static bool in_range(float x, float lo, float hi) { return x >= lo && x <= hi; } /* false for NaN */
+
+QzStatus qz_link_check_settings(const QzLinkSettings *s)
+{
+    if (s == NULL || !in_range(s->failsafe_timeout_s, QZ_LINK_TIMEOUT_MIN_S, QZ_LINK_TIMEOUT_MAX_S) ||
+        !in_range(s->rate_hz[QZ_STREAM_HEARTBEAT], QZ_LINK_HEARTBEAT_MIN_HZ, QZ_LINK_HEARTBEAT_MAX_HZ)) {
+        return QZ_ERR_ARG;
+    }
+    for (int i = 0; i < QZ_STREAM_COUNT; i++) {
+        if (i != QZ_STREAM_HEARTBEAT && !in_range(s->rate_hz[i], 0.0f, QZ_LINK_STREAM_MAX_HZ)) {
+            return QZ_ERR_ARG;
+        }
+    }
+    return QZ_OK;
 }
 
 size_t qz_params_count(void) { return kCount; }
@@ -303,7 +319,8 @@ QzStatus qz_params_set(QzParams *params, size_t index, float value)
 }
 
 /* The vehicle's own init checks every module's settings together (cross-field limits such as
- * ESC min < max); the link settings only have per-parameter ranges, checked by qz_params_set. */
+ * ESC min < max); the link settings only have per-parameter ranges, checked again as a whole by
+ * qz_link_check_settings, the link's own check. */
 QzStatus qz_params_apply(const QzParams *params, QzVehicleSettings *vehicle, QzLinkSettings *link)
 {
     if (params == NULL || vehicle == NULL || link == NULL) {
@@ -328,7 +345,7 @@ QzStatus qz_params_apply(const QzParams *params, QzVehicleSettings *vehicle, QzL
         }
     }
     QzVehicle probe;
-    if (qz_vehicle_init(&probe, &v) != QZ_OK) {
+    if (qz_link_check_settings(&l) != QZ_OK || qz_vehicle_init(&probe, &v) != QZ_OK) {
         return QZ_ERR_ARG;
     }
     *vehicle = v;

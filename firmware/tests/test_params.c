@@ -2,6 +2,7 @@
 #include <string.h>
 
 #include "qz_test.h"
+#include "quetzal/qz_link.h"
 #include "quetzal/qz_params.h"
 
 static int find(const char *name) { return qz_params_find(name); }
@@ -404,8 +405,30 @@ static void the_estimators_table_ranges_are_the_ones_it_checks(void)
     QZ_CHECK(qz_vehicle_init(&v, &vs) == QZ_ERR_ARG);
 }
 
+static QzStatus link_check(const QzVehicleSettings *vs, const QzLinkSettings *ls)
+{
+    (void)vs;
+    return qz_link_check_settings(ls);
+}
+
+/* The link's ranges are declared once (qz_params.h). They had no check but the table's own (no
+ * module validated a QzLinkSettings), so nothing disagreed; qz_link_check_settings is that check,
+ * for settings made other than by qz_params_apply. */
+static void the_links_table_ranges_are_the_ones_it_checks(void)
+{
+    QZ_CHECK(table_ends_are_taken("link.", NULL, link_check) == 9);
+    QzLinkSettings s = qz_link_default_settings();
+    QZ_CHECK(qz_link_check_settings(&s) == QZ_OK);
+    s.rate_hz[QZ_STREAM_HEARTBEAT] = 0.0f; /* outside the table's range: refused too */
+    QZ_CHECK(qz_link_check_settings(&s) == QZ_ERR_ARG);
+    s = qz_link_default_settings();
+    s.failsafe_timeout_s = NAN;
+    QZ_CHECK(qz_link_check_settings(&s) == QZ_ERR_ARG);
+}
+
 int main(void)
 {
+    QZ_RUN(the_links_table_ranges_are_the_ones_it_checks);
     QZ_RUN(the_estimators_table_ranges_are_the_ones_it_checks);
     QZ_RUN(the_vehicles_table_ranges_are_the_ones_it_checks);
     QZ_RUN(the_paper_integrators_table_ranges_are_the_ones_it_checks);

@@ -43,6 +43,16 @@ typedef struct {
     float value[QZ_PARAMS_MAX];   /* by table index */
 } QzParams;
 
+/* The range of each link setting, declared once: qz_link_check_settings checks against these, and
+ * the parameter table offers the same bounds to the ground station (FS_LINK_TIMEOUT, SR_*). The
+ * heartbeat never stops (a ground station takes a silent vehicle for lost); the other streams
+ * start at 0, off. */
+#define QZ_LINK_TIMEOUT_MIN_S 0.1f
+#define QZ_LINK_TIMEOUT_MAX_S 60.0f
+#define QZ_LINK_HEARTBEAT_MIN_HZ 0.2f
+#define QZ_LINK_HEARTBEAT_MAX_HZ 10.0f
+#define QZ_LINK_STREAM_MAX_HZ 50.0f
+
 /* Link and failsafe settings the parameters also carry (the node reads them). */
 typedef struct {
     float failsafe_timeout_s;     /* link loss: no ground heartbeat/MANUAL_CONTROL for this long */
@@ -52,6 +62,10 @@ typedef struct {
 /* FS_LINK_TIMEOUT 0.5 s, FS_LINK_ACTION disarm, motor test at most 20 % for 5 s, HEARTBEAT 1 Hz,
  * SYS_STATUS 1 Hz, ATTITUDE 10 Hz, the other streams 1-5 Hz (docs/parameters.md). */
 QzLinkSettings qz_link_default_settings(void);
+
+/* QZ_ERR_ARG when a setting is not finite or outside its QZ_LINK_* range above (the rates of the
+ * QZ_STREAM_COUNT streams; the rest of rate_hz is not used). */
+QzStatus qz_link_check_settings(const QzLinkSettings *settings);
 
 /* Number of parameters in the table. */
 size_t qz_params_count(void);
