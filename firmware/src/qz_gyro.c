@@ -49,7 +49,7 @@ QzStatus qz_gyro_check_settings(const QzGyroSettings *s)
     for (int i = 0; i < 3; i++) {
         if (!in_range(s->zero_rate_v[i], 0.0f, QZ_GYRO_ZERO_RATE_MAX_V) ||
             !in_range(s->cal_bias[i], -QZ_GYRO_CAL_BIAS_MAX, QZ_GYRO_CAL_BIAS_MAX) ||
-            !in_range(s->sensitivity_v_per_unit[i], QZ_GYRO_SENSITIVITY_MIN, QZ_GYRO_SENSITIVITY_MAX)) {
+            !in_range(fabsf(s->sensitivity_v_per_unit[i]), QZ_GYRO_SENSITIVITY_MIN, QZ_GYRO_SENSITIVITY_MAX)) {
             return QZ_ERR_ARG;
         }
         for (int j = 0; j < 3; j++) {

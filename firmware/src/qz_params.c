@@ -45,7 +45,8 @@ typedef struct {
      (uint16_t)offsetof(QzLinkSettings, field)}
 
 /* The analog front end of one sensor (qz_gyro): calibration matrix and bias, zero-rate output,
- * sensitivity, ADC reference and full scale, reading unit. */
+ * sensitivity (of either sign; qz_gyro_check_settings also refuses magnitudes under
+ * QZ_GYRO_SENSITIVITY_MIN, which a row cannot leave out), ADC reference and full scale, reading unit. */
 #define CAL_M(P, s, i, j, name) VF(P name, s.cal_matrix[i][j], "", -QZ_GYRO_CAL_MATRIX_MAX, QZ_GYRO_CAL_MATRIX_MAX)
 #define SENSOR(P, s, bias_unit, sens_unit)                                                        \
     CAL_M(P, s, 0, 0, "M00"), CAL_M(P, s, 0, 1, "M01"), CAL_M(P, s, 0, 2, "M02"),                \
@@ -57,9 +58,9 @@ typedef struct {
     VF(P "Z0", s.zero_rate_v[0], "V", 0.0f, QZ_GYRO_ZERO_RATE_MAX_V),                             \
     VF(P "Z1", s.zero_rate_v[1], "V", 0.0f, QZ_GYRO_ZERO_RATE_MAX_V),                             \
     VF(P "Z2", s.zero_rate_v[2], "V", 0.0f, QZ_GYRO_ZERO_RATE_MAX_V),                             \
-    VF(P "S0", s.sensitivity_v_per_unit[0], sens_unit, QZ_GYRO_SENSITIVITY_MIN, QZ_GYRO_SENSITIVITY_MAX), \
-    VF(P "S1", s.sensitivity_v_per_unit[1], sens_unit, QZ_GYRO_SENSITIVITY_MIN, QZ_GYRO_SENSITIVITY_MAX), \
-    VF(P "S2", s.sensitivity_v_per_unit[2], sens_unit, QZ_GYRO_SENSITIVITY_MIN, QZ_GYRO_SENSITIVITY_MAX), \
+    VF(P "S0", s.sensitivity_v_per_unit[0], sens_unit, -QZ_GYRO_SENSITIVITY_MAX, QZ_GYRO_SENSITIVITY_MAX), \
+    VF(P "S1", s.sensitivity_v_per_unit[1], sens_unit, -QZ_GYRO_SENSITIVITY_MAX, QZ_GYRO_SENSITIVITY_MAX), \
+    VF(P "S2", s.sensitivity_v_per_unit[2], sens_unit, -QZ_GYRO_SENSITIVITY_MAX, QZ_GYRO_SENSITIVITY_MAX), \
     VF(P "VREF", s.adc_vref_v, "V", QZ_GYRO_VREF_MIN_V, QZ_GYRO_VREF_MAX_V),                      \
     VI(P "FS", s.adc_full_scale, CT_UINT, (float)QZ_GYRO_FULL_SCALE_MIN, (float)QZ_GYRO_FULL_SCALE_MAX), \
     VF(P "UNIT", s.reading_unit_rad_s, "", QZ_GYRO_READING_UNIT_MIN, QZ_GYRO_READING_UNIT_MAX)

@@ -308,13 +308,20 @@ static QzStatus acc_check(const QzVehicleSettings *vs, const QzLinkSettings *ls)
 /* The front end's ranges are declared once (qz_gyro.h), for the gyro and the accelerometer alike.
  * The table held CAL_*_M [-10, 10], B [-1000, 1000], Z [0, 10] V, S [1e-6, 1], VREF [0.5, 50] V and
  * UNIT [1e-6, 100]; qz_gyro_check_settings only asked for finite values, a non-zero sensitivity of
- * either sign, VREF in (0, 100) V and UNIT > 0. The table's hold. */
+ * either sign, VREF in (0, 100) V and UNIT > 0. The table's hold, but for the sensitivity's sign:
+ * a chain whose output falls with the rate is real (the calibration lab fits them), so S is
+ * [-1, 1] with magnitudes under 1e-6 refused by the check, a hole the row cannot show. */
 static void the_front_ends_table_ranges_are_the_ones_it_checks(void)
 {
     QZ_CHECK(table_ends_are_taken("gyro.", NULL, gyro_check) == 21);
     QZ_CHECK(table_ends_are_taken("acc.", NULL, acc_check) == 21);
     QzGyroSettings s = qz_gyro_default_settings();
-    s.sensitivity_v_per_unit[1] = -s.sensitivity_v_per_unit[1]; /* outside the table's range: refused too */
+    s.sensitivity_v_per_unit[1] = -s.sensitivity_v_per_unit[1]; /* either sign */
+    QZ_CHECK(qz_gyro_check_settings(&s) == QZ_OK);
+    s.sensitivity_v_per_unit[1] = 1e-7f; /* in the hole about 0 */
+    QZ_CHECK(qz_gyro_check_settings(&s) == QZ_ERR_ARG);
+    s = qz_gyro_default_settings();
+    s.adc_vref_v = 60.0f; /* outside the table's range: refused too */
     QZ_CHECK(qz_gyro_check_settings(&s) == QZ_ERR_ARG);
     s = qz_gyro_default_settings();
     s.cal_matrix[2][0] = 10.5f;

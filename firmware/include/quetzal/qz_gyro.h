@@ -23,8 +23,9 @@
 /* The range of each setting, declared once: qz_gyro_check_settings checks against these, and the
  * parameter table (qz_params.c) offers the same bounds to the ground station (CAL_GYRO_*, and
  * CAL_ACC_* for the accelerometer, which has the same front end). Each cal_matrix entry is within
- * +-QZ_GYRO_CAL_MATRIX_MAX and each cal_bias within +-QZ_GYRO_CAL_BIAS_MAX; a sensitivity is
- * positive (a sensor mounted the other way round is a sign in cal_matrix). */
+ * +-QZ_GYRO_CAL_MATRIX_MAX, each cal_bias within +-QZ_GYRO_CAL_BIAS_MAX, and each sensitivity's
+ * magnitude within [QZ_GYRO_SENSITIVITY_MIN, QZ_GYRO_SENSITIVITY_MAX], of either sign (a sensor
+ * whose output falls with the rate; the calibration lab fits such chains). */
 #define QZ_GYRO_FULL_SCALE_MIN 3          /* counts: a rail each side and one count between */
 #define QZ_GYRO_FULL_SCALE_MAX 65535      /* counts: the field's type */
 #define QZ_GYRO_VREF_MIN_V 0.5f
