@@ -98,7 +98,8 @@ def _with(path: str, value):
     ("mount.roll_limit_rad", 0.3, "mount.roll_limit_rad", "either roll_limit_deg or roll_limit_rad"),
     ("mount.tether_length_m", 1.0, "mount.tether_length_m", "kind = 'tether'"),
     ("mount.profile", [{"t_s": 0, "rate_dps": 1}], "mount.profile", "kind = 'rate_table'"),
-    ("firmware.rate_hz", 0.0, "firmware.rate_hz", "[1, 100000]"),
+    ("firmware.rate_hz", 0.0, "firmware.rate_hz", "[1, 10000]"),  # IMU_RATE's range, from the parameter table
+    ("firmware.supervisor.motor_test_max_s", 600.0, "firmware.supervisor.motor_test_max_s", "[0.1, 60]"),
     ("firmware.attitude.rates", "cubic", "firmware.attitude.rates", "'hold', 'linear'"),
     ("firmware.gyro.m", [0.6, 0.6, 0.6], "firmware.gyro.b", "both m and b"),
     ("scenario.duration_s", None, "scenario.duration_s", "missing"),

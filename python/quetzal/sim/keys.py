@@ -7,6 +7,9 @@ a header change that adds or renames a field shows up here.
 
 from __future__ import annotations
 
+import dataclasses
+import re
+
 from quetzal.sim.schema import Key, choice, fraction, integer, nonneg, positive, real, refused, table
 
 MOUNT_KINDS = ("free", "gimbal", "tether", "rate_table")
@@ -25,7 +28,7 @@ AXES = ("x", "y", "z")
 MIN_PLANT_STEP_S = 1e-5
 MAX_PLANT_STEP_S = 1e-3
 MIN_FIRMWARE_RATE_HZ = 1.0
-MAX_FIRMWARE_RATE_HZ = 100000.0
+MAX_FIRMWARE_RATE_HZ = 10000.0  # IMU_RATE's top; [firmware] rate_hz takes its range from the parameter table below
 MIN_LOG_RATE_HZ = 1e-3
 MAX_DURATION_S = 1e6
 
@@ -235,3 +238,32 @@ SCRIPT_KEYS = {
 SCRIPT_COMMON = table(nonneg("t_s"), positive("duration_s"), integer("motor", 1, 4),
                       choice("sensor", gyro=0, acc=1), choice("axis", x=0, y=1, z=2),
                       choice("fault", **{name: i for i, name in enumerate(FAULTS)}), choice("mode", **MODES))
+
+
+def _firmware_ranges_from_the_parameter_table() -> None:
+    """Every [firmware.*] key that is a parameter takes its range from the firmware's parameter
+    table, the one place the firmware declares it (qz_params.c, from each module's header), so a
+    scenario is refused here, in one line naming the key, exactly when the firmware would refuse
+    the value (issue 14: each range declared once)."""
+    from quetzal.core import ffi, lib
+
+    info = ffi.new("QzParamInfo *")
+    ranges: dict[str, tuple[float, float]] = {}
+    for i in range(lib.qz_params_count()):
+        if lib.qz_params_describe(i, info) != lib.QZ_OK:
+            raise RuntimeError(f"qz_params_describe({i}) failed")
+        path = re.sub(r"\[\d+\]", "", ffi.string(info.path).decode())  # an array's rows share one key
+        lo, hi = float(info.min_value), float(info.max_value)
+        old = ranges.get(path, (lo, hi))
+        ranges[path] = (min(old[0], lo), max(old[1], hi))
+    sections = ((FIRMWARE, ""), (ATTITUDE, "attitude."), (ESC, "esc."), (GYRO, "gyro."), (ACC, "acc."),
+                (AHRS, "ahrs."), (SUPERVISOR, "supervisor."), (CONTROL, "control."))
+    for keys, prefix in sections:
+        for name, key in list(keys.items()):
+            path = "imu_rate_hz" if keys is FIRMWARE and name == "rate_hz" else prefix + name
+            if path in ranges and not key.choices and not key.refused:
+                lo, hi = ranges[path]
+                keys[name] = dataclasses.replace(key, low=lo, high=hi, low_open=False, float32=True)
+
+
+_firmware_ranges_from_the_parameter_table()

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import struct
 from dataclasses import dataclass, field
 
 INF = math.inf
@@ -40,9 +41,10 @@ class Bad(Exception):
 class Key:
     """One key: ``shape`` () for a number, (n,) for an array, (3, 3) for a matrix.
 
-    The value must lie in [low, high] (``low_open``: strictly above low).
-    ``choices`` maps accepted strings to the stored value instead; ``refused``
-    is the reason a C field cannot be set from a file.
+    The value must lie in [low, high] (``low_open``: strictly above low); ``float32``: compared as
+    the C float it becomes, as the firmware's own checks compare it (bounds from its parameter
+    table). ``choices`` maps accepted strings to the stored value instead; ``refused`` is the
+    reason a C field cannot be set from a file.
     """
 
     name: str
@@ -53,6 +55,7 @@ class Key:
     integer: bool = False
     choices: dict = field(default_factory=dict)
     refused: str = ""
+    float32: bool = False
 
 
 def real(name, shape=()):
@@ -112,6 +115,14 @@ def _range_text(k: Key) -> str:
     return f"in {'(' if k.low_open else '['}{low}, {high}]"
 
 
+def _as_float32(x: float) -> float:
+    """x rounded to the nearest C float (beyond its range: an infinity of x's sign)."""
+    try:
+        return struct.unpack("f", struct.pack("f", x))[0]
+    except OverflowError:
+        return math.copysign(INF, x)
+
+
 def number(k: Key, value, where: str, scale: float = 1.0):
     """One checked number (int for integer keys), multiplied by ``scale`` (an alias's unit)."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -122,7 +133,8 @@ def number(k: Key, value, where: str, scale: float = 1.0):
     elif not math.isfinite(value):
         raise Bad(where, f"must be finite, got {value!r}")
     x = value * scale if scale != 1.0 else value
-    if x < k.low or x > k.high or (k.low_open and x == k.low):
+    xc = _as_float32(x) if k.float32 and not k.integer else x
+    if xc < k.low or xc > k.high or (k.low_open and xc == k.low):
         unit = f" as {k.name} (here {x:g})" if scale != 1.0 else ""
         raise Bad(where, f"must be {_range_text(k)}{unit}, got {value!r}")
     return int(x) if k.integer else float(x)
@@ -148,7 +160,7 @@ def value_of(k: Key, value, where: str, scale: float = 1.0):
         raise Bad(where, f"must have {n} entries, got {len(value)}")
     if len(k.shape) == 1:
         return tuple(number(k, v, f"{where}[{i}]", scale) for i, v in enumerate(value))
-    inner = Key(k.name, k.shape[1:], k.low, k.high, k.low_open, k.integer)
+    inner = Key(k.name, k.shape[1:], k.low, k.high, k.low_open, k.integer, float32=k.float32)
     return tuple(value_of(inner, v, f"{where}[{i}]", scale) for i, v in enumerate(value))
 
 
