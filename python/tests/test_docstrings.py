@@ -1,62 +1,131 @@
 """Every public function of the numerical packages documents its interface in numpydoc sections
-(issue 14): "Parameters" when it takes arguments and "Returns" when it returns something, where
-shapes and units are written. Public: the package's ``__all__``, or else the names without a
-leading underscore defined in the module itself."""
+(issue 14): "Parameters" when it takes arguments, naming each of them, and "Returns" (or "Yields")
+when it returns something, where shapes and units are written. Public: a name without a leading
+underscore defined at the top of a module of the package itself (not imported), in every module
+that ``pkgutil`` finds under it. The source is read with ``ast`` only, so nothing is run or loaded
+but the packages' ``__init__`` (to find their paths)."""
 
 from __future__ import annotations
 
 import ast
 import importlib
-import inspect
-import textwrap
+import pkgutil
+import re
+from pathlib import Path
 
 import pytest
 
-MODULES = ("quetzal.kinematics", "quetzal.attitude", "quetzal.sim", "quetzal.calib", "quetzal.link")
+PACKAGES = ("quetzal.kinematics", "quetzal.attitude", "quetzal.sim", "quetzal.calib", "quetzal.link")
+
+
+def modules():
+    """(dotted name, source path) of every module of PACKAGES, command-line modules left out."""
+    for name in PACKAGES:
+        spec = importlib.util.find_spec(name)
+        yield name, Path(spec.origin)
+        if spec.submodule_search_locations is None:
+            continue
+        for info in pkgutil.walk_packages(spec.submodule_search_locations, prefix=f"{name}."):
+            if "cli" in info.name.split(".")[-1]:
+                continue
+            sub = importlib.util.find_spec(info.name)
+            yield info.name, Path(sub.origin)
 
 
 def public_functions():
-    for name in MODULES:
-        module = importlib.import_module(name)
-        names = getattr(module, "__all__", None)
-        if names is None:
-            names = [n for n, v in vars(module).items()
-                     if not n.startswith("_") and getattr(v, "__module__", None) == name]
-        for attr in names:
-            obj = getattr(module, attr)
-            if inspect.isfunction(obj):
-                yield f"{name}.{attr}", obj
+    for module, path in modules():
+        tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+        for node in tree.body:
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)) and not node.name.startswith("_"):
+                yield f"{module}.{node.name}", node
+
+
+def _own_nodes(func: ast.AST):
+    """The nodes of ``func``'s body, not descending into nested functions, lambdas or classes."""
+    stack = list(func.body)
+    while stack:
+        node = stack.pop()
+        yield node
+        if not isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda, ast.ClassDef)):
+            stack.extend(ast.iter_child_nodes(node))
+
+
+def _yields(func) -> bool:
+    return any(isinstance(n, (ast.Yield, ast.YieldFrom)) for n in _own_nodes(func))
 
 
 def _returns_something(func) -> bool:
-    annotation = inspect.signature(func).return_annotation
-    if annotation is not inspect.Signature.empty:
-        return annotation not in (None, "None", "NoReturn")
-    tree = ast.parse(textwrap.dedent(inspect.getsource(func)))
-    return any(isinstance(n, ast.Return) and n.value is not None or isinstance(n, (ast.Yield, ast.YieldFrom))
-               for n in ast.walk(tree))
+    return any(isinstance(n, ast.Return) and n.value is not None
+               and not (isinstance(n.value, ast.Constant) and n.value.value is None)
+               for n in _own_nodes(func))
 
 
-def _section(doc: str, title: str) -> bool:
-    return f"\n{title}\n{'-' * len(title)}\n" in f"\n{doc}\n"
+def _arguments(func) -> list[str]:
+    a = func.args
+    names = [x.arg for x in (*a.posonlyargs, *a.args, *a.kwonlyargs)]
+    if a.vararg:
+        names.append(a.vararg.arg)
+    if a.kwarg:
+        names.append(a.kwarg.arg)
+    return [n for n in names if n not in ("self", "cls")]
+
+
+def _section(doc: str, title: str) -> str | None:
+    """The body of numpydoc section ``title`` of ``doc``, or None when there is none."""
+    lines = doc.splitlines()
+    for i in range(len(lines) - 1):
+        if lines[i].strip() == title and lines[i + 1].strip() == "-" * len(title):
+            body = []
+            for j in range(i + 2, len(lines)):
+                if j + 1 < len(lines) and lines[j].strip() and re.fullmatch(r"-{3,}", lines[j + 1].strip()):
+                    break
+                body.append(lines[j])
+            return "\n".join(body)
+    return None
+
+
+def _documented_names(section: str) -> set[str]:
+    """Names of the entries of a Parameters section: its unindented lines, before any " : "."""
+    names = set()
+    for line in section.splitlines():
+        if line.strip() and not line[0].isspace():
+            for name in line.split(" : ")[0].split(","):
+                names.add(name.strip().lstrip("*"))
+    return names
 
 
 FUNCTIONS = dict(public_functions())
 
 
 def test_the_list_is_not_empty():
-    # A rename that empties an __all__ would otherwise pass every check below.
-    assert {"quetzal.kinematics.dcm", "quetzal.attitude.estimate", "quetzal.sim.run", "quetzal.calib.calibrate",
-            "quetzal.link.open_link"} <= set(FUNCTIONS)
+    # A rename or a broken walk would otherwise pass every check below.
+    assert {"quetzal.kinematics.dcm", "quetzal.attitude.estimate", "quetzal.sim.runner.run",
+            "quetzal.calib.gyro.calibrate", "quetzal.link.open_link", "quetzal.calib.noise_allan.allan_deviation",
+            "quetzal.link.commands.motor_test", "quetzal.sim.schema.section"} <= set(FUNCTIONS)
+    assert len(FUNCTIONS) > 150
+
+
+def test_command_line_modules_are_not_walked():
+    assert not [name for name in FUNCTIONS if ".cli" in name]
 
 
 @pytest.mark.parametrize("name", sorted(FUNCTIONS))
 def test_public_function_has_numpydoc_sections(name):
     func = FUNCTIONS[name]
-    doc = inspect.getdoc(func) or ""
-    missing = []
-    if inspect.signature(func).parameters and not _section(doc, "Parameters"):
-        missing.append("Parameters")
-    if _returns_something(func) and not _section(doc, "Returns"):
-        missing.append("Returns")
-    assert not missing, f"{name}: its docstring has no {' or '.join(missing)} section (numpydoc)"
+    doc = ast.get_docstring(func) or ""
+    problems = []
+    arguments = _arguments(func)
+    if arguments:
+        params = _section(doc, "Parameters")
+        if params is None:
+            problems.append("no Parameters section")
+        else:
+            undocumented = [a for a in arguments if a not in _documented_names(params)]
+            if undocumented:
+                problems.append(f"Parameters does not name {', '.join(undocumented)}")
+    if _yields(func):
+        if _section(doc, "Yields") is None and _section(doc, "Returns") is None:
+            problems.append("no Yields section")
+    elif _returns_something(func) and _section(doc, "Returns") is None:
+        problems.append("no Returns section")
+    assert not problems, f"{name}: its docstring has {'; '.join(problems)} (numpydoc)"

@@ -105,6 +105,20 @@ def estimate(sc: Scenario, esc_frame_rate_hz: float, plots: bool = False) -> Cos
     The plant takes ceil(tick / plant_step_s) RK4 steps between ticks, plus at most one more at
     each ESC frame (``esc_frame_rate_hz``, the rate the plant's ESCs latch at) and at each change
     of a rate-table profile.
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario: its duration (s), firmware rate (Hz), log rate (Hz), plant step (s) and mount.
+    esc_frame_rate_hz : float
+        Rate at which the plant's ESCs latch a new command, Hz.
+    plots : bool, optional
+        Count the memory for drawing every log row too.
+
+    Returns
+    -------
+    Cost
+        Log rows, firmware ticks, plant RK4 steps and peak memory in bytes.
     """
     rate = sc.firmware.rate_hz
     last_tick = math.floor(sc.duration_s * rate + 1e-6)  # as qs_run's ticks_in
@@ -118,7 +132,23 @@ def estimate(sc: Scenario, esc_frame_rate_hz: float, plots: bool = False) -> Cos
 
 def check(sc: Scenario, cost: Cost, limits: Limits) -> None:
     """RunTooLarge (one line: the estimate, the limit, where it came from, what to change) if the
-    run is above ``limits``."""
+    run is above ``limits``.
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario, named in the error.
+    cost : Cost
+        Its size, from :func:`estimate`.
+    limits : Limits
+        The largest memory (GiB) and step count allowed.
+
+    Raises
+    ------
+    RunTooLarge
+        When ``cost.memory_bytes`` is above ``limits.max_memory_gib`` GiB or ``cost.steps`` above
+        ``limits.max_steps``.
+    """
     if cost.memory_bytes > limits.max_memory_gib * GIB:
         raise RunTooLarge(sc.source, "scenario", (
             f"the run needs about {cost.memory_bytes / GIB:.3g} GiB of memory for its {cost.rows:,} log rows, "

@@ -156,7 +156,18 @@ class Log:
 
 def temp_beside(path) -> Path:
     """A new empty file beside ``path`` (same folder, so a rename onto ``path`` is atomic), with an
-    ordinary file's mode (mkstemp's is private), for the caller to fill, rename and remove."""
+    ordinary file's mode (mkstemp's is private), for the caller to fill, rename and remove.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file the temporary one will replace.
+
+    Returns
+    -------
+    pathlib.Path
+        The new empty file ``.<name>.<random>.tmp`` in ``path``'s folder, mode 0o666 less the umask.
+    """
     path = Path(path)
     fd, temp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     os.close(fd)
@@ -170,7 +181,18 @@ def temp_beside(path) -> Path:
 def atomic_file(path):
     """A binary file object whose contents replace ``path`` only when the block completes; on any
     exception, KeyboardInterrupt included, the temporary file is removed and ``path`` is left as it
-    was."""
+    was.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file to write.
+
+    Yields
+    ------
+    file object
+        A binary file open for writing, on a temporary file beside ``path`` (see :func:`temp_beside`).
+    """
     temp = temp_beside(path)
     try:
         with temp.open("wb") as fh:
@@ -182,7 +204,18 @@ def atomic_file(path):
 
 
 def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Hamilton product a * b of [w, x, y, z] quaternions (rows), b applied first."""
+    """Hamilton product a * b of [w, x, y, z] quaternions (rows), b applied first.
+
+    Parameters
+    ----------
+    a, b : array_like, shape (..., 4)
+        Quaternions [w, x, y, z]; leading axes broadcast.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 4)
+        The products a * b, float64 (not normalised).
+    """
     aw, ax, ay, az = np.moveaxis(np.asarray(a, float), -1, 0)
     bw, bx, by, bz = np.moveaxis(np.asarray(b, float), -1, 0)
     return np.stack([aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
@@ -196,13 +229,34 @@ def true_attitude(log: Log) -> np.ndarray:
     what its estimate should equal: on free, tether and gimbal mounts the plant
     starts level and this is q itself up to the start yaw; on the rate table it
     is the table's rotation about its axis.
+
+    Parameters
+    ----------
+    log : Log
+        A simulator log; ``log.q`` is the plant's body-to-world quaternion per row, shape (N, 4).
+
+    Returns
+    -------
+    numpy.ndarray, shape (N, 4)
+        conj(q[0]) * q per row, quaternions [w, x, y, z].
     """
     q0 = log.q[0] * np.array([1.0, -1.0, -1.0, -1.0])
     return quat_mul(np.broadcast_to(q0, log.q.shape), log.q)
 
 
 def attitude_error(log: Log) -> np.ndarray:
-    """Angle between the firmware estimate and :func:`true_attitude`, rad, (N,)."""
+    """Angle between the firmware estimate and :func:`true_attitude`, rad, (N,).
+
+    Parameters
+    ----------
+    log : Log
+        A simulator log with the true ``q`` and the firmware's estimate ``q_est``, each (N, 4).
+
+    Returns
+    -------
+    numpy.ndarray, shape (N,)
+        Rotation angle between the estimate and the true attitude, rad, in [0, pi].
+    """
     q_true = true_attitude(log)
     dot = np.abs(np.sum(q_true * log.q_est, axis=1)) / (
         np.linalg.norm(q_true, axis=1) * np.linalg.norm(log.q_est, axis=1))

@@ -30,7 +30,24 @@ SOURCE = "--set"
 
 
 def parse_assignment(text: str) -> tuple[tuple, object]:
-    """``"a.b[2].c=VALUE"`` -> (("a", "b", 2, "c"), value); ScenarioError for a malformed one."""
+    """``"a.b[2].c=VALUE"`` -> (("a", "b", 2, "c"), value); ScenarioError for a malformed one.
+
+    Parameters
+    ----------
+    text : str
+        One ``--set`` argument, ``KEY=VALUE``: a dotted key whose parts may be indexed (``name[0]``),
+        and a TOML value.
+
+    Returns
+    -------
+    tuple
+        (path, value): the key as a tuple of names (str) and indices (int), and the parsed value.
+
+    Raises
+    ------
+    ScenarioError
+        When there is no ``=``, a part is not a key name, or the value does not parse.
+    """
     key, eq, value = text.partition("=")
     key = key.strip()
     if not eq or not key:
@@ -56,7 +73,25 @@ def _value(key: str, text: str):
 
 
 def apply_assignments(data: dict, assignments) -> dict:
-    """A copy of the scenario dict ``data`` with each (path, value) of ``assignments`` set, in order."""
+    """A copy of the scenario dict ``data`` with each (path, value) of ``assignments`` set, in order.
+
+    Parameters
+    ----------
+    data : dict
+        A scenario as parsed from its TOML file; not modified.
+    assignments : iterable of (tuple, object)
+        (path, value) pairs, as :func:`parse_assignment` returns them.
+
+    Returns
+    -------
+    dict
+        A deep copy of ``data`` with every value set, missing tables created.
+
+    Raises
+    ------
+    ScenarioError
+        When a path runs through something that is not a table, or an index is out of range.
+    """
     out = copy.deepcopy(data)
     for path, value in assignments:
         node, where = out, ""
@@ -108,6 +143,25 @@ def load_scenario_for_run(path, params=None, assignments: tuple = ()) -> Scenari
 
     Without either it is :func:`load_scenario` (the log keeps the file's TOML); otherwise the merged
     scenario is checked as a dict and stored as JSON, so a log says what it ran with.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The scenario TOML file.
+    params : str or os.PathLike or None, optional
+        A parameter JSON file (``quetzal params``) whose sections replace those of [firmware].
+    assignments : tuple of str, optional
+        ``KEY=VALUE`` texts (``--set``), applied last, in order.
+
+    Returns
+    -------
+    Scenario
+        The checked scenario; its source names the file, the parameter file and ``--set`` when used.
+
+    Raises
+    ------
+    ScenarioError
+        On any problem with the file, the parameter file or an assignment.
     """
     if not params and not assignments:
         return load_scenario(path)

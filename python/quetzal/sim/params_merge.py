@@ -18,7 +18,23 @@ __all__ = ["merge_params", "read_params"]
 
 
 def read_params(path) -> dict:
-    """The parameter file's {'gyro': ..., 'esc': ...}; ScenarioError naming the file on any problem."""
+    """The parameter file's {'gyro': ..., 'esc': ...}; ScenarioError naming the file on any problem.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A parameter JSON file, as ``quetzal params`` writes it.
+
+    Returns
+    -------
+    dict of str to dict
+        Firmware section name ('gyro', 'esc', ...) -> its keys and values, in scenario units.
+
+    Raises
+    ------
+    ScenarioError
+        When the file cannot be read, is not JSON, or is not a parameter document.
+    """
     from quetzal.calib.params import ParamsError, firmware_sections
 
     path = Path(path)
@@ -35,7 +51,21 @@ def read_params(path) -> dict:
 
 
 def merge_params(data: dict, sections: dict) -> dict:
-    """A copy of the scenario dict ``data`` with ``sections`` ({'gyro': {...}, 'esc': {...}}) over [firmware]."""
+    """A copy of the scenario dict ``data`` with ``sections`` ({'gyro': {...}, 'esc': {...}}) over [firmware].
+
+    Parameters
+    ----------
+    data : dict
+        A scenario as parsed from its TOML file; not modified.
+    sections : dict of str to dict
+        Section name -> keys, as :func:`read_params` returns them. A gyro calibration
+        (``cal_matrix`` or ``cal_bias``) replaces the section's ``m`` and ``b``.
+
+    Returns
+    -------
+    dict
+        A deep copy of ``data`` with each section's keys laid over ``[firmware.<section>]``.
+    """
     out = copy.deepcopy(data)
     firmware = out.setdefault("firmware", {})
     for name, values in sections.items():

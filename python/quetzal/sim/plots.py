@@ -40,7 +40,18 @@ def _break_wraps(deg: np.ndarray) -> np.ndarray:
 
 
 def attitude(log: Log) -> Figure:
-    """3-2-1 angles, deg: the true attitude relative to the start against the firmware's estimate."""
+    """3-2-1 angles, deg: the true attitude relative to the start against the firmware's estimate.
+
+    Parameters
+    ----------
+    log : Log
+        A simulator log: time ``t`` (N,) in s, true ``q`` (N, 4) and estimated ``euler_est`` (N, 3), rad.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Three panels, yaw, pitch and roll in deg against time in s.
+    """
     true = _break_wraps(np.degrees(quat_to_euler(true_attitude(log))))
     est = _break_wraps(np.degrees(log.euler_est))
     fig, axes = _figure(3)
@@ -54,7 +65,18 @@ def attitude(log: Log) -> Figure:
 
 
 def rates(log: Log) -> Figure:
-    """Body rates, deg/s: the truth and the firmware's calibrated gyro reading."""
+    """Body rates, deg/s: the truth and the firmware's calibrated gyro reading.
+
+    Parameters
+    ----------
+    log : Log
+        A simulator log: time ``t`` (N,) in s, ``omega`` and ``gyro_rate`` (N, 3) in rad/s.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Three panels, one per body axis, deg/s against time in s.
+    """
     fig, axes = _figure(3)
     for i, ax in enumerate(axes):
         ax.plot(log.t, np.degrees(log.gyro_rate[:, i]), color="tab:blue", lw=0.8, label="firmware gyro rate")
@@ -66,7 +88,18 @@ def rates(log: Log) -> Figure:
 
 
 def motors(log: Log) -> Figure:
-    """Rotor speeds, rpm, rotors 1..4."""
+    """Rotor speeds, rpm, rotors 1..4.
+
+    Parameters
+    ----------
+    log : Log
+        A simulator log: time ``t`` (N,) in s and rotor speeds ``motor_w`` (N, 4) in rad/s.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One panel, rpm against time in s.
+    """
     fig, (ax,) = _figure(1, 3.2)
     for i in range(4):
         ax.plot(log.t, log.motor_w[:, i] * 60.0 / (2.0 * np.pi), color=_MOTOR_COLOURS[i], lw=1.0,
@@ -78,7 +111,18 @@ def motors(log: Log) -> Figure:
 
 
 def esc(log: Log) -> Figure:
-    """Duty cycle each ESC latched, %, with the armed state shaded."""
+    """Duty cycle each ESC latched, %, with the armed state shaded.
+
+    Parameters
+    ----------
+    log : Log
+        A simulator log: time ``t`` (N,) in s, ``esc_duty`` (N, 4) in % and ``armed`` (N,).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One panel, duty in % against time in s.
+    """
     fig, (ax,) = _figure(1, 3.2)
     for i in range(4):
         ax.step(log.t, log.esc_duty[:, i], where="post", color=_MOTOR_COLOURS[i], lw=1.0, label=f"ESC {i + 1}")
@@ -96,7 +140,18 @@ def esc(log: Log) -> Figure:
 
 
 def battery(log: Log) -> Figure:
-    """Battery terminal voltage (V) and current (A)."""
+    """Battery terminal voltage (V) and current (A).
+
+    Parameters
+    ----------
+    log : Log
+        A simulator log: time ``t`` (N,) in s, ``vbat`` (N,) in V, ``ibat`` (N,) in A and ``soc`` (N,), a fraction.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Two panels, voltage and current against time in s.
+    """
     fig, (top, bottom) = _figure(2)
     top.plot(log.t, log.vbat, color="tab:green", lw=1.0)
     top.set_ylabel("voltage, V")
@@ -107,7 +162,18 @@ def battery(log: Log) -> Figure:
 
 
 def rate_table(log: Log) -> Figure:
-    """Rate-table platform rate against its set-point, deg/s, and the tracking error."""
+    """Rate-table platform rate against its set-point, deg/s, and the tracking error.
+
+    Parameters
+    ----------
+    log : Log
+        A rate-table run's log: time ``t`` (N,) in s, ``table_rate`` and ``table_setpoint`` (N,) in rad/s.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Two panels: rate and set-point, and their difference, deg/s against time in s.
+    """
     fig, (top, bottom) = _figure(2, 2.6)
     top.step(log.t, np.degrees(log.table_setpoint), where="post", color="k", lw=1.2, ls="--", label="set-point")
     top.plot(log.t, np.degrees(log.table_rate), color="tab:blue", lw=1.0, label="table rate")
@@ -120,7 +186,18 @@ def rate_table(log: Log) -> Figure:
 
 
 def position(log: Log) -> Figure:
-    """Height above the ground (-z) and horizontal position, m."""
+    """Height above the ground (-z) and horizontal position, m.
+
+    Parameters
+    ----------
+    log : Log
+        A simulator log: time ``t`` (N,) in s and position ``pos`` (N, 3), m, NED.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Two panels: height and north/east position, m against time in s.
+    """
     fig, (top, bottom) = _figure(2)
     top.plot(log.t, -log.pos[:, 2], color="k", lw=1.2)
     top.set_ylabel("height -z, m")
@@ -137,11 +214,33 @@ _PLOTS = {"attitude.png": attitude, "rates.png": rates, "motors.png": motors, "e
 
 
 def file_names(mount: str) -> tuple[str, ...]:
-    """The file names :func:`figures` gives for a run on a mount of this kind (before the run)."""
+    """The file names :func:`figures` gives for a run on a mount of this kind (before the run).
+
+    Parameters
+    ----------
+    mount : str
+        The scenario's mount kind: "free", "tether", "gimbal" or "rate_table".
+
+    Returns
+    -------
+    tuple of str
+        PNG file names, e.g. ("attitude.png", "rates.png", ...).
+    """
     return tuple(name for name in _PLOTS if (name != "rate_table.png" or mount == "rate_table")
                  and (name != "position.png" or mount in ("free", "tether")))
 
 
 def figures(log: Log) -> dict[str, Figure]:
-    """File name -> Figure of every plot that applies to the run's mount."""
+    """File name -> Figure of every plot that applies to the run's mount.
+
+    Parameters
+    ----------
+    log : Log
+        A simulator log; ``log.mount`` selects the plots.
+
+    Returns
+    -------
+    dict of str to matplotlib.figure.Figure
+        PNG file name -> its figure, in the order of :func:`file_names`.
+    """
     return {name: _PLOTS[name](log) for name in file_names(log.mount)}

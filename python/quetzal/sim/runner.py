@@ -99,6 +99,18 @@ def gyro_rates(settings, counts: np.ndarray) -> np.ndarray:
     """Calibrated body rates (N, 3) rad/s the firmware computes from ADC counts (qz_gyro_convert).
 
     Quantised counts repeat, so each distinct row is converted once.
+
+    Parameters
+    ----------
+    settings : QzGyroSettings
+        The firmware's gyro settings (cffi struct value): sensitivity, offsets and calibration.
+    counts : array_like of uint16, shape (N, 3) or (..., 3)
+        Raw ADC counts of the three gyro axes.
+
+    Returns
+    -------
+    numpy.ndarray, shape (N, 3)
+        Body rates (omega_x, omega_y, omega_z), rad/s, float64, one row per row of ``counts``.
     """
     unique, inverse = np.unique(np.asarray(counts, np.uint16).reshape(-1, 3), axis=0, return_inverse=True)
     gyro = ffi.new("QzGyroSettings *", settings)

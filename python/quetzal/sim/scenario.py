@@ -35,7 +35,19 @@ _NOT_NAME = re.compile(r"[^A-Za-z0-9._-]+")
 
 
 def name_from_stem(stem: str) -> str:
-    """A file's stem as a scenario name: characters a name may not hold become ``_``."""
+    """A file's stem as a scenario name: characters a name may not hold become ``_``.
+
+    Parameters
+    ----------
+    stem : str
+        A file name without its suffix.
+
+    Returns
+    -------
+    str
+        The stem with disallowed characters replaced by ``_``, leading ``._-`` removed, at most
+        64 characters; "scenario" when nothing is left.
+    """
     name = _NOT_NAME.sub("_", stem).lstrip("._-")[:64]
     return name or "scenario"
 
@@ -115,7 +127,23 @@ class Scenario:
 
 def read_scenario_file(path) -> tuple[str, dict]:
     """A scenario file's text and its TOML as a dict, unchecked; ScenarioError naming the file if it
-    cannot be read or is not TOML."""
+    cannot be read or is not TOML.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The scenario TOML file (UTF-8).
+
+    Returns
+    -------
+    tuple of (str, dict)
+        The file's text and its parsed TOML.
+
+    Raises
+    ------
+    ScenarioError
+        When the file cannot be read or is not valid TOML.
+    """
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")

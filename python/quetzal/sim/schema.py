@@ -59,39 +59,164 @@ class Key:
 
 
 def real(name, shape=()):
+    """A key taking any finite real number (no bounds).
+
+    Parameters
+    ----------
+    name : str
+        The C field name, with its unit in it (``rate_hz``, ``roll_limit_rad``).
+    shape : tuple of int, optional
+        () for a number, (n,) for a per-axis or per-motor array, (3, 3) for a matrix.
+
+    Returns
+    -------
+    Key
+        The key, with bounds (-inf, inf).
+    """
     return Key(name, shape)
 
 
 def positive(name, shape=(), high=INF):
+    """A key taking numbers strictly above 0, up to ``high``.
+
+    Parameters
+    ----------
+    name : str
+        The C field name, with its unit in it.
+    shape : tuple of int, optional
+        () for a number, (n,) for an array, (3, 3) for a matrix.
+    high : float, optional
+        Largest value taken, in the key's unit; no bound by default.
+
+    Returns
+    -------
+    Key
+        The key, with bounds (0, high].
+    """
     return Key(name, shape, 0.0, high, low_open=True)
 
 
 def nonneg(name, shape=(), high=INF):
+    """A key taking numbers in [0, ``high``].
+
+    Parameters
+    ----------
+    name : str
+        The C field name, with its unit in it.
+    shape : tuple of int, optional
+        () for a number, (n,) for an array, (3, 3) for a matrix.
+    high : float, optional
+        Largest value taken, in the key's unit; no bound by default.
+
+    Returns
+    -------
+    Key
+        The key, with bounds [0, high].
+    """
     return Key(name, shape, 0.0, high)
 
 
 def fraction(name, shape=()):
+    """A key taking numbers in [0, 1] (a dimensionless fraction).
+
+    Parameters
+    ----------
+    name : str
+        The C field name.
+    shape : tuple of int, optional
+        () for a number, (n,) for an array, (3, 3) for a matrix.
+
+    Returns
+    -------
+    Key
+        The key, with bounds [0, 1].
+    """
     return Key(name, shape, 0.0, 1.0)
 
 
 def integer(name, low, high):
+    """A key taking whole numbers in [``low``, ``high``].
+
+    Parameters
+    ----------
+    name : str
+        The C field name.
+    low, high : int
+        Smallest and largest value taken, inclusive.
+
+    Returns
+    -------
+    Key
+        The key, stored as a Python int.
+    """
     return Key(name, (), low, high, integer=True)
 
 
 def choice(name, **choices):
+    """A key taking one of a few strings, each stored as its own value.
+
+    Parameters
+    ----------
+    name : str
+        The C field name.
+    **choices
+        Accepted string -> the value stored in the C field (usually an enum constant).
+
+    Returns
+    -------
+    Key
+        The key, with ``choices`` set.
+    """
     return Key(name, choices=choices)
 
 
 def refused(name, reason):
+    """A key that a scenario file may not set; giving it is an error.
+
+    Parameters
+    ----------
+    name : str
+        The C field name.
+    reason : str
+        Why it cannot be set from a file, the error's text.
+
+    Returns
+    -------
+    Key
+        The key, with ``refused`` set.
+    """
     return Key(name, refused=reason)
 
 
 def table(*keys: Key) -> dict[str, Key]:
+    """The keys of one scenario table, by name.
+
+    Parameters
+    ----------
+    *keys : Key
+        The table's keys.
+
+    Returns
+    -------
+    dict of str to Key
+        C name -> key, in the order given.
+    """
     return {k.name: k for k in keys}
 
 
 def describe(value) -> str:
-    """A TOML value's type in words, for error messages."""
+    """A TOML value's type in words, for error messages.
+
+    Parameters
+    ----------
+    value : object
+        A value parsed from TOML (bool, str, list, dict, int, float, ...).
+
+    Returns
+    -------
+    str
+        "a boolean", "the string 'x'", "an array of 3", "a table", the number's repr, or "a <type>".
+    """
     if isinstance(value, bool):
         return "a boolean"
     if isinstance(value, str):
@@ -124,7 +249,29 @@ def _as_float32(x: float) -> float:
 
 
 def number(k: Key, value, where: str, scale: float = 1.0):
-    """One checked number (int for integer keys), multiplied by ``scale`` (an alias's unit)."""
+    """One checked number (int for integer keys), multiplied by ``scale`` (an alias's unit).
+
+    Parameters
+    ----------
+    k : Key
+        The key the number is for: its bounds (in SI, the unit of its C name) and whether it is an integer.
+    value : object
+        The value as the file gives it; must be an int or float (not a bool), finite.
+    where : str
+        The key's dotted path in the file, for the error message.
+    scale : float, optional
+        Factor from the file's unit to the key's (pi/180 for a ``_deg`` or ``_dps`` alias), 1 otherwise.
+
+    Returns
+    -------
+    int or float
+        ``value * scale``, checked against [k.low, k.high] (as a C float for float32 keys).
+
+    Raises
+    ------
+    Bad
+        When the value is not a number, not whole for an integer key, not finite, or out of range.
+    """
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise Bad(where, f"must be a number, got {describe(value)}")
     if k.integer:
@@ -141,7 +288,31 @@ def number(k: Key, value, where: str, scale: float = 1.0):
 
 
 def value_of(k: Key, value, where: str, scale: float = 1.0):
-    """A checked value of key ``k``: a number, a tuple, or a tuple of tuples."""
+    """A checked value of key ``k``: a number, a tuple, or a tuple of tuples.
+
+    Parameters
+    ----------
+    k : Key
+        The key: its shape, bounds (in the unit of its C name), choices or refusal.
+    value : object
+        The value as the file gives it: a number, a string for a choice key, an array (list) of
+        shape ``k.shape``, or one number for every entry of a 1-D key.
+    where : str
+        The key's dotted path in the file, for the error message.
+    scale : float, optional
+        Factor from the file's unit to the key's (pi/180 for a ``_deg`` or ``_dps`` alias), 1 otherwise.
+
+    Returns
+    -------
+    int, float, object or tuple
+        A checked number for shape (); a tuple of n numbers for shape (n,); a tuple of tuples for
+        (n, m); the stored value of a choice key.
+
+    Raises
+    ------
+    Bad
+        When the key is refused or the value has the wrong type, shape or range.
+    """
     if k.refused:
         raise Bad(where, k.refused)
     if k.choices:
@@ -165,7 +336,19 @@ def value_of(k: Key, value, where: str, scale: float = 1.0):
 
 
 def aliases(keys: dict[str, Key]) -> dict[str, tuple[str, float]]:
-    """Alias name -> (C name, factor to SI): x_rad <- x_deg, x_rad_s <- x_dps."""
+    """Alias name -> (C name, factor to SI): x_rad <- x_deg, x_rad_s <- x_dps.
+
+    Parameters
+    ----------
+    keys : dict of str to Key
+        A table's keys by C name.
+
+    Returns
+    -------
+    dict of str to (str, float)
+        Alias -> (C name, factor from the alias's unit to SI): ``x_deg`` -> (``x_rad``, pi/180),
+        ``x_dps`` -> (``x_rad_s``, pi/180), for every key in rad or rad/s.
+    """
     out = {}
     for name in keys:
         if name.endswith("_rad_s"):
@@ -176,6 +359,24 @@ def aliases(keys: dict[str, Key]) -> dict[str, tuple[str, float]]:
 
 
 def unknown(key: str, where: str, known, what: str = "key") -> Bad:
+    """The error for a key (or section) that a table does not have, with the closest known name.
+
+    Parameters
+    ----------
+    key : str
+        The name as the file spells it.
+    where : str
+        The dotted path of the table holding it ("" at the top level).
+    known : iterable of str
+        The names the table accepts.
+    what : str, optional
+        What a name is, in words ("key", "section", ...), for the message.
+
+    Returns
+    -------
+    Bad
+        The error to raise: "unknown key (did you mean ...?)" or the list of known names.
+    """
     close = difflib.get_close_matches(key, list(known), n=1)
     hint = f" (did you mean {close[0]}?)" if close else f"; known {what}s: {', '.join(sorted(known))}"
     return Bad(f"{where}.{key}" if where else key, f"unknown {what}{hint}")
@@ -185,6 +386,29 @@ def section(data, where: str, keys: dict[str, Key], extra=(), origin: dict | Non
     """The checked overrides of one table: C name -> value. Keys in ``extra`` pass unchecked.
 
     ``origin``, when given, receives C name -> the key as the file spells it (an alias or not).
+
+    Parameters
+    ----------
+    data : object
+        The table as parsed from TOML; must be a dict.
+    where : str
+        The table's dotted path in the file ("" at the top level), for error messages.
+    keys : dict of str to Key
+        The table's keys by C name; their ``_deg``/``_dps`` aliases are accepted too.
+    extra : collection of str, optional
+        Keys that pass unchecked (read by the caller itself).
+    origin : dict or None, optional
+        Filled with C name -> the key as the file spells it.
+
+    Returns
+    -------
+    dict of str to object
+        C name -> checked value (see :func:`value_of`), in SI units (aliases converted).
+
+    Raises
+    ------
+    Bad
+        On a non-table, an unknown key, a key given both as itself and as its alias, or a bad value.
     """
     if not isinstance(data, dict):
         raise Bad(where, f"must be a table, got {describe(data)}")

@@ -37,7 +37,18 @@ class Built:
 
 
 def assign(struct, name: str, value) -> None:
-    """Sets a field from a number, a tuple (array) or a tuple of tuples (matrix)."""
+    """Sets a field from a number, a tuple (array) or a tuple of tuples (matrix).
+
+    Parameters
+    ----------
+    struct : cffi struct
+        The C struct (or pointer to it) holding the field.
+    name : str
+        The field's C name.
+    value : float, int or tuple
+        A number; a tuple of numbers for an array field; a tuple of tuples for a matrix field
+        (e.g. (3, 3)). Units are those of the field's name, SI.
+    """
     if not isinstance(value, tuple):
         setattr(struct, name, value)
         return
@@ -51,6 +62,18 @@ def assign(struct, name: str, value) -> None:
 
 
 def c_error(err) -> str:
+    """The text a C init function wrote into its error buffer, whitespace collapsed.
+
+    Parameters
+    ----------
+    err : cffi char array
+        The NUL-terminated error buffer.
+
+    Returns
+    -------
+    str
+        The message on one line, or "refused without a reason" when the buffer is empty.
+    """
     return " ".join(ffi.string(err).decode("utf-8", "replace").split()) or "refused without a reason"
 
 
@@ -60,7 +83,21 @@ _SECTION_OF_PREFIX = {"vehicle": "airframe", "gimbal": "mount", "tether": "mount
 
 
 def c_error_key(message: str, default: str) -> tuple[str, str]:
-    """(section, rest) from a C message such as 'vehicle: mass_kg must be > 0'."""
+    """(section, rest) from a C message such as 'vehicle: mass_kg must be > 0'.
+
+    Parameters
+    ----------
+    message : str
+        A C error message, "<prefix>: <problem>".
+    default : str
+        The section to name when the prefix is not a known one.
+
+    Returns
+    -------
+    tuple of (str, str)
+        The scenario section the prefix stands for and the rest of the message, or ``default``
+        and the whole message.
+    """
     prefix, sep, rest = message.partition(": ")
     if sep and prefix in _SECTION_OF_PREFIX:
         return _SECTION_OF_PREFIX[prefix], rest
@@ -68,7 +105,18 @@ def c_error_key(message: str, default: str) -> tuple[str, str]:
 
 
 def vehicle_params(sc: Scenario):
-    """``QsVehicleParams *``: the GAUI 330X defaults with [airframe] over them; the ESC rate is the firmware's."""
+    """``QsVehicleParams *``: the GAUI 330X defaults with [airframe] over them; the ESC rate is the firmware's.
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario: its [airframe] overrides, [firmware.esc] and firmware rate (Hz).
+
+    Returns
+    -------
+    cffi pointer to QsVehicleParams
+        The plant's vehicle parameters, SI units; ``esc_rate_hz`` is the frame rate of the firmware's ESC output, Hz.
+    """
     v = ffi.new("QsVehicleParams *")
     lib.qs_vehicle_default_params(v)
     for name, value in sc.airframe.items():
@@ -82,6 +130,19 @@ def vehicle_params(sc: Scenario):
 
 
 def mount_params(sc: Scenario):
+    """``QsMountParams *``: the defaults of the scenario's mount kind with [mount] and its rate profile over them.
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario: mount kind, its parameter overrides and the rate-table profile
+        ((t_s, rate_rad_s) pairs, s and rad/s).
+
+    Returns
+    -------
+    cffi pointer to QsMountParams
+        The plant's mount parameters.
+    """
     m = ffi.new("QsMountParams *")
     lib.qs_mount_default_params(m, getattr(lib, MOUNT_KIND_C[sc.mount.kind]))
     for name, value in sc.mount.params.items():
@@ -94,7 +155,15 @@ def mount_params(sc: Scenario):
 
 
 def imu_params(sc: Scenario, out) -> None:
-    """Fills a ``QsImuParams *`` (or the ``imu`` of a QsScenario) with the defaults and [sensors]."""
+    """Fills a ``QsImuParams *`` (or the ``imu`` of a QsScenario) with the defaults and [sensors].
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario: [sensors] overrides and the firmware rate, which is the IMU's sample rate (Hz).
+    out : cffi pointer to QsImuParams
+        Filled in place.
+    """
     lib.qs_imu_default_params(out)
     for name, value in sc.sensors.imu.items():
         assign(out, name, value)
@@ -105,7 +174,23 @@ def imu_params(sc: Scenario, out) -> None:
 
 
 def firmware_settings(sc: Scenario):
-    """``QzVehicleSettings`` (a struct value): the paper's vehicle with [firmware] over it, each module checked."""
+    """``QzVehicleSettings`` (a struct value): the paper's vehicle with [firmware] over it, each module checked.
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario: its [firmware] tables (vehicle, module sections, gyro, rate in Hz).
+
+    Returns
+    -------
+    QzVehicleSettings
+        The firmware's settings (cffi struct value), accepted by every module's check and by qz_vehicle_init.
+
+    Raises
+    ------
+    ScenarioError
+        Naming the [firmware] section whose settings the firmware refuses.
+    """
     fw, s = sc.firmware, lib.qz_vehicle_default_settings()
     for name, value in fw.vehicle.items():
         assign(s, name, value)
@@ -152,6 +237,19 @@ def commands(sc: Scenario, vehicle) -> list[tuple]:
 
     A timed motor_efficiency or sensor_fault is undone at t_s + duration_s by a
     command that goes before any file command at that same time.
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario: its script (times in s) and duration (s).
+    vehicle : cffi pointer to QsVehicleParams
+        The plant's parameters; its motor efficiencies are what a timed motor_efficiency restores.
+
+    Returns
+    -------
+    list of tuple
+        (t_s, kind, index, value, duration_s) per command, sorted by time: t_s and duration_s in s,
+        kind a QS_CMD_* constant, index an int, value three floats (in the command's unit).
     """
     efficiency = [vehicle.motor_efficiency[i] for i in range(4)]
     rows = []
@@ -183,7 +281,23 @@ def commands(sc: Scenario, vehicle) -> list[tuple]:
 
 
 def build(sc: Scenario) -> Built:
-    """A ``QsScenario *`` for qs_run: plant initialised, IMU and firmware set, script attached."""
+    """A ``QsScenario *`` for qs_run: plant initialised, IMU and firmware set, script attached.
+
+    Parameters
+    ----------
+    sc : Scenario
+        A checked scenario.
+
+    Returns
+    -------
+    Built
+        The ``QsScenario *`` and the command array it points to (kept alive with it).
+
+    Raises
+    ------
+    ScenarioError
+        When the C plant, IMU or firmware refuses a value, naming its section.
+    """
     err = ffi.new("char[]", ERR_LEN)
     run = ffi.new("QsScenario *")
     vehicle, mount = vehicle_params(sc), mount_params(sc)
