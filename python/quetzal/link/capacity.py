@@ -32,7 +32,25 @@ class TelemetryLoad:
 
 
 def wire_bytes(name: str, signed: bool = False) -> int:
-    """Largest MAVLink 2 packet of message ``name`` (e.g. 'ATTITUDE': 10 + 28 + 2 = 40)."""
+    """Largest MAVLink 2 packet of message ``name`` (e.g. 'ATTITUDE': 10 + 28 + 2 = 40).
+
+    Parameters
+    ----------
+    name : str
+        A MAVLink message name of the current dialect, e.g. 'ATTITUDE'.
+    signed : bool, optional
+        Count the 13-byte signature of a signed link.
+
+    Returns
+    -------
+    int
+        Bytes on the wire: header, full (untruncated) payload and CRC, plus the signature if ``signed``.
+
+    Raises
+    ------
+    LinkError
+        When the dialect has no message of that name.
+    """
     ml = mavlink()
     cls = next((c for c in ml.mavlink_map.values() if c.msgname == name), None)
     if cls is None:
@@ -41,7 +59,27 @@ def wire_bytes(name: str, signed: bool = False) -> int:
 
 
 def telemetry_load(rates_hz: dict, baud: int, signed: bool = False) -> TelemetryLoad:
-    """Bytes/s of ``rates_hz`` ({message name: Hz}) on a ``baud`` 8N1 serial link."""
+    """Bytes/s of ``rates_hz`` ({message name: Hz}) on a ``baud`` 8N1 serial link.
+
+    Parameters
+    ----------
+    rates_hz : dict of str to float
+        Message name -> stream rate, Hz (>= 0; 0 is off).
+    baud : int
+        The serial link's baud rate, bit/s; 8N1 carries baud / 10 bytes/s.
+    signed : bool, optional
+        Count the signature on every packet.
+
+    Returns
+    -------
+    TelemetryLoad
+        Total bytes/s, the link's capacity in bytes/s and bytes/s per message.
+
+    Raises
+    ------
+    LinkError
+        For a non-positive baud rate, a negative rate or an unknown message.
+    """
     if baud <= 0:
         raise LinkError(f"the baud rate must be positive, got {baud}")
     per = {}
@@ -54,7 +92,20 @@ def telemetry_load(rates_hz: dict, baud: int, signed: bool = False) -> Telemetry
 
 
 def capacity_warning(load: TelemetryLoad, baud: int) -> str | None:
-    """A one-line warning when the telemetry exceeds the link, else None."""
+    """A one-line warning when the telemetry exceeds the link, else None.
+
+    Parameters
+    ----------
+    load : TelemetryLoad
+        The telemetry's load, from :func:`telemetry_load`.
+    baud : int
+        The link's baud rate, bit/s, named in the warning.
+
+    Returns
+    -------
+    str or None
+        The warning, naming the largest stream, when the load is above the capacity; None otherwise.
+    """
     if load.fraction <= 1.0:
         return None
     worst = max(load.per_message, key=load.per_message.get)
@@ -65,7 +116,23 @@ def capacity_warning(load: TelemetryLoad, baud: int) -> str | None:
 
 def capacity_note(rates_hz: dict, baud: int, quiet: bool = False) -> str | None:
     """'warning: ...' when ``rates_hz`` exceed the link, else the load (None when ``quiet``);
-    None too when a rate names a message this dialect does not know."""
+    None too when a rate names a message this dialect does not know.
+
+    Parameters
+    ----------
+    rates_hz : dict of str to float
+        Message name -> stream rate, Hz.
+    baud : int
+        The serial link's baud rate, bit/s.
+    quiet : bool, optional
+        Say nothing (None) when the load fits.
+
+    Returns
+    -------
+    str or None
+        "warning: ..." when over capacity; "telemetry: X of Y B/s at N baud" when it fits and not ``quiet``;
+        None otherwise.
+    """
     try:
         load = telemetry_load(rates_hz, baud)
     except LinkError:
@@ -83,6 +150,18 @@ def quetzal_stream_rates(values: dict, table) -> dict:
     The firmware's table (param_file.firmware_table) gives each SR_* parameter the path
     ``link.rate_hz[i]``, and the core's QZ_STREAM_<MESSAGE> constants name stream i's message.
     Empty when the parameters are not a Quetzal vehicle's.
+
+    Parameters
+    ----------
+    values : dict of str to float
+        The vehicle's parameters, NAME -> value (SR_* in Hz).
+    table : iterable of TableEntry
+        The firmware's parameter table, as :func:`quetzal.link.param_file.firmware_table` gives it.
+
+    Returns
+    -------
+    dict of str to float
+        Message name (e.g. 'ATTITUDE') -> configured rate, Hz.
     """
     from quetzal.core import lib
 

@@ -34,6 +34,33 @@ def command_long(link, command: int, params=(), *, timeout: float = 1.0, tries: 
 
     :class:`LinkTimeout` when no ACK comes after ``tries`` sends ``timeout`` s apart,
     :class:`CommandFailed` when the result is not MAV_RESULT_ACCEPTED.
+
+    Parameters
+    ----------
+    link : Link
+        An open link with a target vehicle.
+    command : int
+        The MAV_CMD value.
+    params : sequence of float, optional
+        param1..param7, in the command's units; missing ones are 0.
+    timeout : float, optional
+        Time to wait for the ACK after each send, s.
+    tries : int, optional
+        How many times to send before giving up.
+
+    Returns
+    -------
+    Ack
+        The command's name, the result code and name (MAV_RESULT_ACCEPTED) and the sends it took.
+
+    Raises
+    ------
+    LinkError
+        With more than 7 params.
+    LinkTimeout
+        When no COMMAND_ACK came.
+    CommandFailed
+        When the vehicle refused, with its STATUSTEXT reason if it sent one.
     """
     ml = mavlink()
     if len(params) > 7:
@@ -67,15 +94,56 @@ def command_long(link, command: int, params=(), *, timeout: float = 1.0, tries: 
 
 
 def arm(link, **kw) -> Ack:
+    """Arms the vehicle (MAV_CMD_COMPONENT_ARM_DISARM, param1 = 1).
+
+    Parameters
+    ----------
+    link : Link
+        An open link with a target vehicle.
+    **kw
+        ``timeout`` (s) and ``tries``, as :func:`command_long` takes them.
+
+    Returns
+    -------
+    Ack
+        The vehicle's acceptance.
+    """
     return command_long(link, mavlink().MAV_CMD_COMPONENT_ARM_DISARM, (1,), **kw)
 
 
 def disarm(link, **kw) -> Ack:
+    """Disarms the vehicle (MAV_CMD_COMPONENT_ARM_DISARM, param1 = 0); the vehicle may refuse in flight.
+
+    Parameters
+    ----------
+    link : Link
+        An open link with a target vehicle.
+    **kw
+        ``timeout`` (s) and ``tries``, as :func:`command_long` takes them.
+
+    Returns
+    -------
+    Ack
+        The vehicle's acceptance.
+    """
     return command_long(link, mavlink().MAV_CMD_COMPONENT_ARM_DISARM, (0,), **kw)
 
 
 def kill(link, **kw) -> Ack:
-    """Disarm with the force code: the motors stop at once, whatever the vehicle's state."""
+    """Disarm with the force code: the motors stop at once, whatever the vehicle's state.
+
+    Parameters
+    ----------
+    link : Link
+        An open link with a target vehicle.
+    **kw
+        ``timeout`` (s) and ``tries``, as :func:`command_long` takes them.
+
+    Returns
+    -------
+    Ack
+        The vehicle's acceptance.
+    """
     return command_long(link, mavlink().MAV_CMD_COMPONENT_ARM_DISARM, (0, KILL_MAGIC), **kw)
 
 
@@ -84,6 +152,21 @@ def duty_to_throttle_pct(duty_pct: float) -> float:
 
     The nominal ESC range maps linearly: 5 % duty (1.0 ms, stop) is 0 % throttle, 10 % (2.0 ms,
     full) is 100 %. The vehicle then applies its own per-motor limits and motor-test cap.
+
+    Parameters
+    ----------
+    duty_pct : float
+        ESC duty, % of the 20 ms (50 Hz) period, in [5, 10].
+
+    Returns
+    -------
+    float
+        Throttle for DO_MOTOR_TEST, %, in [0, 100].
+
+    Raises
+    ------
+    LinkError
+        When ``duty_pct`` is outside [5, 10] %.
     """
     if not ESC_STOP_DUTY_PCT <= duty_pct <= ESC_FULL_DUTY_PCT:
         raise LinkError(f"the duty must be in [{ESC_STOP_DUTY_PCT:g}, {ESC_FULL_DUTY_PCT:g}] % "
@@ -92,7 +175,31 @@ def duty_to_throttle_pct(duty_pct: float) -> float:
 
 
 def motor_test(link, motor: int, throttle_pct: float, seconds: float, **kw) -> Ack:
-    """MAV_CMD_DO_MOTOR_TEST: one motor (1..4) at ``throttle_pct`` % for ``seconds``."""
+    """MAV_CMD_DO_MOTOR_TEST: one motor (1..4) at ``throttle_pct`` % for ``seconds``.
+
+    Parameters
+    ----------
+    link : Link
+        An open link with a target vehicle.
+    motor : int
+        The motor, 1..4.
+    throttle_pct : float
+        Throttle, % in [0, 100] (see :func:`duty_to_throttle_pct`).
+    seconds : float
+        How long the motor runs, s, in (0, 60].
+    **kw
+        ``timeout`` (s) and ``tries``, as :func:`command_long` takes them.
+
+    Returns
+    -------
+    Ack
+        The vehicle's acceptance.
+
+    Raises
+    ------
+    LinkError
+        For a motor, throttle or time out of range (before anything is sent).
+    """
     ml = mavlink()
     if not 1 <= motor <= 4:
         raise LinkError(f"the motor must be 1, 2, 3 or 4, got {motor}")
@@ -107,7 +214,15 @@ def motor_test(link, motor: int, throttle_pct: float, seconds: float, **kw) -> A
 
 def manual_control(link, throttle: float) -> None:
     """MANUAL_CONTROL with the sticks centred and ``throttle`` in [0, 1] as z = 0..1000
-    (the paper's speed command: the same throttle for every motor)."""
+    (the paper's speed command: the same throttle for every motor).
+
+    Parameters
+    ----------
+    link : Link
+        An open link with a target vehicle.
+    throttle : float
+        Throttle, a fraction in [0, 1]; values outside are clipped.
+    """
     sysid, _ = link.target()
     z = int(round(1000.0 * min(max(throttle, 0.0), 1.0)))
     link.send(link.mav.manual_control_encode(sysid, 0, 0, z, 0, 0))

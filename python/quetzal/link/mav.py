@@ -8,7 +8,13 @@ __all__ = ["mavutil", "mavlink", "enum_name"]
 
 
 def mavutil():
-    """The mavutil module, its global dialect on the MAVLink 2 wire protocol."""
+    """The mavutil module, its global dialect on the MAVLink 2 wire protocol.
+
+    Returns
+    -------
+    module
+        ``pymavlink.mavutil``, with MAVLink 2 selected.
+    """
     from pymavlink import mavutil as mu
 
     if mu.mavlink.WIRE_PROTOCOL_VERSION != "2.0":
@@ -19,11 +25,30 @@ def mavutil():
 
 
 def mavlink():
-    """The current dialect's generated module (constants, message classes)."""
+    """The current dialect's generated module (constants, message classes).
+
+    Returns
+    -------
+    module
+        ``mavutil().mavlink``, the generated module of the current dialect.
+    """
     return mavutil().mavlink
 
 
 def enum_name(enum: str, value: int) -> str:
-    """'MAV_RESULT', 4 -> 'MAV_RESULT_FAILED'; an unknown value -> 'MAV_RESULT 42'."""
+    """'MAV_RESULT', 4 -> 'MAV_RESULT_FAILED'; an unknown value -> 'MAV_RESULT 42'.
+
+    Parameters
+    ----------
+    enum : str
+        A MAVLink enum name, e.g. 'MAV_RESULT'.
+    value : int
+        One of its values.
+
+    Returns
+    -------
+    str
+        The entry's name, or "<enum> <value>" when the dialect has no such entry.
+    """
     entry = mavlink().enums.get(enum, {}).get(value)
     return entry.name if entry is not None and not entry.name.endswith("_ENUM_END") else f"{enum} {value}"

@@ -36,7 +36,18 @@ class TableEntry:
 
 
 def firmware_table() -> list[TableEntry]:
-    """The C core's parameter table (qz_params_count / qz_params_info)."""
+    """The C core's parameter table (qz_params_count / qz_params_info).
+
+    Returns
+    -------
+    list of TableEntry
+        One entry per firmware parameter: name, path in the settings, unit, integer or not, range and default.
+
+    Raises
+    ------
+    ParamError
+        When the built core has no parameter table or an entry cannot be read.
+    """
     from quetzal.core import ffi, lib
 
     if not hasattr(lib, "qz_params_count"):
@@ -103,7 +114,23 @@ def _no_duplicates(pairs):
 
 
 def document_paths(firmware: dict) -> dict[str, float]:
-    """{'gyro': {'cal_bias': [1, 2, 3]}} -> {'gyro.cal_bias[0]': 1, ...}."""
+    """{'gyro': {'cal_bias': [1, 2, 3]}} -> {'gyro.cal_bias[0]': 1, ...}.
+
+    Parameters
+    ----------
+    firmware : dict
+        Firmware sections, nested dicts and lists of numbers.
+
+    Returns
+    -------
+    dict of str to float
+        Settings path ('gyro.cal_bias[0]') -> value, in the units of the firmware's settings.
+
+    Raises
+    ------
+    ParamError
+        When a leaf is not a finite number.
+    """
     out: dict[str, float] = {}
 
     def walk(prefix: str, value) -> None:
@@ -123,7 +150,28 @@ def document_paths(firmware: dict) -> dict[str, float]:
 
 
 def values_from_document(doc, what: str = "params", table: list[TableEntry] | None = None) -> dict[str, float]:
-    """The {NAME: value} to set, from either file form; :class:`ParamError` naming what is wrong."""
+    """The {NAME: value} to set, from either file form; :class:`ParamError` naming what is wrong.
+
+    Parameters
+    ----------
+    doc : object
+        A parsed JSON document: a ``quetzal params`` document (kind "firmware_params"), a SITL
+        parameter file, or a {NAME: value} map.
+    what : str, optional
+        What the document is (its file name), for error messages.
+    table : list of TableEntry or None, optional
+        The firmware's parameter table; read from the core when None and needed.
+
+    Returns
+    -------
+    dict of str to float
+        Parameter NAME (1-16 ASCII characters) -> value, in the parameter's unit.
+
+    Raises
+    ------
+    ParamError
+        Naming the first thing wrong.
+    """
     if isinstance(doc, dict) and doc.get("kind") == "firmware_params":
         from quetzal.calib.params import ParamsError, firmware_sections
 
@@ -166,7 +214,25 @@ def _sitl_params(doc: dict, what: str):
 
 
 def read_param_file(path: str | Path, table: list[TableEntry] | None = None) -> dict[str, float]:
-    """The {NAME: value} to upload from a file; :class:`ParamError` (one line) for anything wrong."""
+    """The {NAME: value} to upload from a file; :class:`ParamError` (one line) for anything wrong.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        A JSON file in one of the forms :func:`values_from_document` takes, at most MAX_BYTES long.
+    table : list of TableEntry or None, optional
+        The firmware's parameter table; read from the core when None and needed.
+
+    Returns
+    -------
+    dict of str to float
+        Parameter NAME -> value.
+
+    Raises
+    ------
+    ParamError
+        When the file cannot be read or is not a parameter file.
+    """
     try:
         with open(path, "rb") as f:
             raw = f.read(MAX_BYTES + 1)

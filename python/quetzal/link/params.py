@@ -47,7 +47,23 @@ def _f32(x: float) -> float:
 
 
 def encode_value(value: float, ptype: int, encoding: str) -> float:
-    """The float to put in param_value for ``value`` of MAV_PARAM_TYPE ``ptype``."""
+    """The float to put in param_value for ``value`` of MAV_PARAM_TYPE ``ptype``.
+
+    Parameters
+    ----------
+    value : float
+        The parameter's value.
+    ptype : int
+        Its MAV_PARAM_TYPE.
+    encoding : str
+        How the vehicle carries integers in the float: 'c_cast' (the value converted) or 'bytewise'
+        (its bytes reinterpreted).
+
+    Returns
+    -------
+    float
+        The float32 value to send in PARAM_SET's param_value.
+    """
     if ptype not in INTEGER_TYPES:
         return _f32(value)
     if encoding == "bytewise":
@@ -57,6 +73,22 @@ def encode_value(value: float, ptype: int, encoding: str) -> float:
 
 
 def decode_value(wire: float, ptype: int, encoding: str) -> float:
+    """The value of a received param_value of MAV_PARAM_TYPE ``ptype``: the inverse of :func:`encode_value`.
+
+    Parameters
+    ----------
+    wire : float
+        The param_value as received.
+    ptype : int
+        The parameter's MAV_PARAM_TYPE.
+    encoding : str
+        'c_cast' or 'bytewise', as for :func:`encode_value`.
+
+    Returns
+    -------
+    float
+        The parameter's value.
+    """
     if ptype in INTEGER_TYPES and encoding == "bytewise":
         size = struct.calcsize(_STRUCT[ptype])
         return float(struct.unpack("<" + _STRUCT[ptype], struct.pack("<f", wire)[:size])[0])
