@@ -70,7 +70,7 @@ def _run_paper_c(gyr: np.ndarray, dt_s: float, s: PaperSettings, want_euler: boo
     c.max_dt_s = max(lib.qz_paper_attitude_default_settings().max_dt_s, dt_s)
     if lib.qz_paper_attitude_check_settings(c) != lib.QZ_OK:
         raise ValueError(f"step_s = {s.step_s} s with samples every {dt_s:.6g} s is out of the "
-                         "integrator's range (at most 10000 RK4 steps per sample, 100 s between samples: QZ_RK4_MAX_DT_MAX_S)")
+                         "integrator's range (at most 10000 RK4 steps per sample, 100 s between samples)")
     initial = ffi.new("QzEuler *", s.initial)[0]
     n = len(gyr)
     q = empty_rows(n, 4)
