@@ -86,6 +86,32 @@ def fit_windows(means, sems=None, model="scale_bias", gravity=STANDARD_GRAVITY, 
 
     ``refs`` (K, 3) reference specific forces in m/s^2, or None for the norm-only fit.
     AccCalibrationError (one line) when the windows cannot support the model.
+
+    Parameters
+    ----------
+    means : array_like, shape (K, 3)
+        Mean reading of each still window, raw units (counts or m/s^2).
+    sems : array_like, shape (K, 3), optional
+        Standard errors of those means, raw units; zeros when None.
+    model : {"scale_bias", "full"}, optional
+        Diagonal matrix and bias (6 parameters), or a full matrix (9, lower-triangular, or 12 with ``refs``).
+    gravity : float, optional
+        Gravity's magnitude, m/s^2, that each window's specific force must have without ``refs``.
+    refs : array_like, shape (K, 3), optional
+        Reference specific force of each window, m/s^2, sensor axes.
+    raw_unit : str, optional
+        The readings' unit, for messages.
+
+    Returns
+    -------
+    tuple
+        (matrix (3, 3) m/s^2 per raw unit, bias (3,) raw units, matrix_se (3, 3), bias_se (3,),
+        residuals (K,) m/s^2, notes (list of str), distinct orientations (int)).
+
+    Raises
+    ------
+    AccCalibrationError
+        For an unknown model, non-finite means, too few or too alike orientations.
     """
     from scipy.optimize import least_squares
 
@@ -148,7 +174,36 @@ def fit_windows(means, sems=None, model="scale_bias", gravity=STANDARD_GRAVITY, 
 
 def calibrate(records, model="scale_bias", *, gravity_mps2=None, min_duration_s=1.0, acc_tol=None, gyro_tol=None,
               settle_s=0.2, use_reference=True) -> AccCalibration:
-    """Finds still windows in each record and fits ``model``; AccCalibrationError (one line) for bad data."""
+    """Finds still windows in each record and fits ``model``; AccCalibrationError (one line) for bad data.
+
+    Parameters
+    ----------
+    records : AccRecord or iterable of AccRecord
+        The logs, all with readings in the same raw unit.
+    model : {"scale_bias", "full"}, optional
+        The model to fit (see :func:`fit_windows`).
+    gravity_mps2 : float, optional
+        Gravity's magnitude, m/s^2; by default the logs' own if they agree, else standard gravity.
+    min_duration_s : float, optional
+        Shortest still window, s.
+    acc_tol, gyro_tol : float, optional
+        Largest moving standard deviation of a still window, in the accelerometer's and gyro's raw units;
+        defaults by unit.
+    settle_s : float, optional
+        Margin cut from each end of a window, s.
+    use_reference : bool, optional
+        Fit the full model to the logs' reference specific forces when every window has one.
+
+    Returns
+    -------
+    AccCalibration
+        Matrix and bias with standard errors, the windows, residuals (m/s^2) and notes.
+
+    Raises
+    ------
+    AccCalibrationError
+        For no logs, an unknown model, mixed units, no still window or a fit the windows cannot support.
+    """
     records = [records] if isinstance(records, AccRecord) else list(records)
     if not records:
         raise AccCalibrationError("no logs given")
@@ -184,5 +239,18 @@ def calibrate(records, model="scale_bias", *, gravity_mps2=None, min_duration_s=
 
 
 def apply_calibration(cal: AccCalibration, raw) -> np.ndarray:
-    """Specific force (N, 3) m/s^2 from readings (N, 3) raw units, as the firmware applies ``cal``."""
+    """Specific force (N, 3) m/s^2 from readings (N, 3) raw units, as the firmware applies ``cal``.
+
+    Parameters
+    ----------
+    cal : AccCalibration
+        The calibration: ``matrix`` (3, 3) m/s^2 per raw unit and ``bias`` (3,) raw units.
+    raw : array_like, shape (N, 3) or (3,)
+        Accelerometer readings, in ``cal.raw_unit``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (N, 3)
+        Specific force, m/s^2, sensor axes: matrix @ (raw - bias).
+    """
     return (np.atleast_2d(np.asarray(raw, float)) - cal.bias) @ cal.matrix.T

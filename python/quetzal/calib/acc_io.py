@@ -30,13 +30,45 @@ STANDARD_GRAVITY = 9.80665
 
 
 def read_log(path, raw_unit: str = "auto") -> AccRecord:
-    """A CSV or a simulator .npz (by its zip signature); ``raw_unit`` "auto", "counts" or "m/s^2"."""
+    """A CSV or a simulator .npz (by its zip signature); ``raw_unit`` "auto", "counts" or "m/s^2".
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A CSV (columns t, ax, ay, az, optionally gx, gy, gz) or a simulator log.npz.
+    raw_unit : {"auto", "counts", "m/s^2"}, optional
+        The CSV readings' unit; "auto" tells integers (counts) from the rest.
+
+    Returns
+    -------
+    AccRecord
+        Time (N,) s, readings (N, 3) and, when present, gyro readings (N, 3).
+    """
     if is_sim_log(path, raw_unit, error=AccCalibrationError):
         return read_sim_log(path)
     return read_csv(path, raw_unit)
 
 
 def read_csv(path, raw_unit: str = "auto") -> AccRecord:
+    """An accelerometer CSV (t in s, ax, ay, az and optionally gx, gy, gz) as an :class:`AccRecord`.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The CSV file.
+    raw_unit : {"auto", "counts", "m/s^2"}, optional
+        The readings' unit; "auto" tells integers (counts) from the rest.
+
+    Returns
+    -------
+    AccRecord
+        Time (N,) s, readings (N, 3) in ``raw_unit``, gyro (N, 3) in counts or deg/s if given.
+
+    Raises
+    ------
+    AccCalibrationError
+        When the file cannot be read or lacks a column.
+    """
     col, _rows = read_table(path, REQUIRED_COLUMNS, groups=(GYRO_COLUMNS,), error=AccCalibrationError)
     acc = np.stack([col[c] for c in REQUIRED_COLUMNS[1:]], axis=1)
     unit = _raw_unit(path, acc, raw_unit)
@@ -50,13 +82,39 @@ def _raw_unit(path, raw, asked: str) -> str:
 
 
 def read_sim_log(path) -> AccRecord:
-    """A simulator log.npz: acc_raw and gyro_raw counts; a rate table's axis gives the reference."""
+    """A simulator log.npz: acc_raw and gyro_raw counts; a rate table's axis gives the reference.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A simulator log.npz.
+
+    Returns
+    -------
+    AccRecord
+        See :func:`record_from_sim`.
+    """
     log, sc = load_sim_log(path, error=AccCalibrationError)
     return record_from_sim(log, sc, str(path))
 
 
 def record_from_sim(log, sc, source: str) -> AccRecord:
-    """The :class:`AccRecord` of a simulator log and its parsed scenario (no npz round trip)."""
+    """The :class:`AccRecord` of a simulator log and its parsed scenario (no npz round trip).
+
+    Parameters
+    ----------
+    log : Log
+        The simulator log: ``t`` (N,) s, ``acc_raw`` and ``gyro_raw`` (N, 3) counts.
+    sc : Scenario
+        Its scenario: gravity (m/s^2) and, on a rate table, the table's axis in body axes.
+    source : str
+        Where the log came from, recorded in the result.
+
+    Returns
+    -------
+    AccRecord
+        Readings in counts; on a rate table the reference specific force (N, 3), m/s^2.
+    """
     gravity = float(sc.airframe.get("gravity_mps2", STANDARD_GRAVITY))
     ref = None
     if log.mount == "rate_table":
@@ -68,7 +126,27 @@ def record_from_sim(log, sc, source: str) -> AccRecord:
 
 def calibration_document(cal: AccCalibration, records, *, sensor_id: str = "", settings: dict | None = None,
                          date: str | None = None) -> dict:
-    """The calibration as the JSON document of docs/calibration.md (NaN as null)."""
+    """The calibration as the JSON document of docs/calibration.md (NaN as null).
+
+    Parameters
+    ----------
+    cal : AccCalibration
+        The calibration.
+    records : iterable of AccRecord
+        The logs it was fitted to, listed as its sources.
+    sensor_id : str, optional
+        The sensor's name or serial number.
+    settings : dict or None, optional
+        The options of the fit, recorded as given.
+    date : str or None, optional
+        ISO date; today when None.
+
+    Returns
+    -------
+    dict
+        JSON-ready document (kind "acc_calibration"): bias in raw units, matrix in m/s^2 per raw unit,
+        residuals in m/s^2.
+    """
     windows = [{"source": w.source, "t_start_s": w.t_start_s, "t_end_s": w.t_end_s, "samples": w.samples,
                 "raw_mean": w.raw_mean, "raw_std": w.raw_std, "raw_sem": w.raw_sem, "ref_mps2": w.ref_mps2,
                 "residual_mps2": r} for w, r in zip(cal.windows, cal.residuals_mps2)]
@@ -90,5 +168,13 @@ def calibration_document(cal: AccCalibration, records, *, sensor_id: str = "", s
 
 
 def write_json(path, doc: dict) -> None:
-    """Writes ``doc`` to ``path``; AccCalibrationError (one line) if it cannot."""
+    """Writes ``doc`` to ``path``; AccCalibrationError (one line) if it cannot.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file to write.
+    doc : dict
+        A JSON-ready document.
+    """
     _write_json(path, doc, error=AccCalibrationError)

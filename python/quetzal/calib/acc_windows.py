@@ -86,7 +86,32 @@ def _moving_std(x: np.ndarray, w: int) -> np.ndarray:
 
 def find_windows(rec: AccRecord, min_duration_s: float = 1.0, acc_tol: float | None = None,
                  gyro_tol: float | None = None, settle_s: float = 0.2) -> list[Window]:
-    """The still windows of ``rec`` (see the module docstring)."""
+    """The still windows of ``rec`` (see the module docstring).
+
+    Parameters
+    ----------
+    rec : AccRecord
+        The log: time (N,) s, readings (N, 3) and optionally gyro (N, 3).
+    min_duration_s : float, optional
+        Shortest window, s.
+    acc_tol : float, optional
+        Largest moving standard deviation of the readings, raw units; a default per unit when None.
+    gyro_tol : float, optional
+        The same for the gyro, in its unit; a default per unit when None.
+    settle_s : float, optional
+        Margin cut from each end of a still stretch, s.
+
+    Returns
+    -------
+    list of Window
+        Time span (s), sample count, mean, standard deviation and standard error (raw units, (3,))
+        and mean reference (m/s^2) of each window.
+
+    Raises
+    ------
+    AccCalibrationError
+        For a non-positive duration or negative margin.
+    """
     if not (min_duration_s > 0 and settle_s >= 0):
         raise AccCalibrationError("the window duration must be positive and the settling margin not negative")
     acc_tol = DEFAULT_TOL[rec.raw_unit] if acc_tol is None else acc_tol

@@ -61,7 +61,22 @@ class Blocks:
 
 
 def make_blocks(items, block_s: float = BLOCK_S) -> Blocks:
-    """``items``: (log index, record, plateau index, plateau) for every plateau to use, in time order per log."""
+    """``items``: (log index, record, plateau index, plateau) for every plateau to use, in time order per log.
+
+    Parameters
+    ----------
+    items : iterable of tuple
+        (log index, GyroRecord, plateau index, Plateau) per plateau.
+    block_s : float, optional
+        Length of a block, s; each plateau is split into blocks about this long.
+
+    Returns
+    -------
+    Blocks
+        Per block: log and plateau index, sample count, mean reference rate (3,) deg/s, mean reading (3,)
+        raw units, mean force, temperature (deg C), mean time since the log's start (s) and the pair sum
+        for the random walk; plus the within-block variance per axis.
+    """
     rows = []
     for log, rec, k, p in items:
         a = int(np.searchsorted(rec.t, p.t_start_s, side="left"))
@@ -156,7 +171,21 @@ def _solve(x, y, blocks, groups, lq, lt, sigma2=None, want=False):
 
 
 def fit_gls(x: np.ndarray, blocks: Blocks) -> GlsFit:
-    """GLS of ``blocks.raw`` on the design ``x`` (K, p), the three variances per axis by REML."""
+    """GLS of ``blocks.raw`` on the design ``x`` (K, p), the three variances per axis by REML.
+
+    Parameters
+    ----------
+    x : numpy.ndarray, shape (K, p)
+        Design matrix, one row per block.
+    blocks : Blocks
+        The blocks, from :func:`make_blocks`.
+
+    Returns
+    -------
+    GlsFit
+        Coefficients ``theta`` (p, 3) and their covariances (3, p, p); per axis the white variance
+        ``sigma2``, random-walk ``q2`` and per-log offset ``tau2`` variances, and the random effects.
+    """
     groups = _groups(blocks)
     span = float(np.mean([blocks.c[g].max() + 1e-9 for g in groups]))
     n_mean = float(blocks.n.mean())

@@ -183,5 +183,13 @@ def calibration_document(cal: GyroCalibration, records, *, sensor_id: str = "", 
 
 
 def write_json(path, doc: dict) -> None:
-    """Writes ``doc`` to ``path``; GyroCalibrationError (one line) if it cannot."""
+    """Writes ``doc`` to ``path``; GyroCalibrationError (one line) if it cannot.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file to write.
+    doc : dict
+        A JSON-ready document.
+    """
     _write_json(path, doc, error=GyroCalibrationError)

@@ -20,7 +20,18 @@ def calibration_figure(cal: GyroCalibration) -> Figure:
     """Top row, per axis: plateau means of that axis' reading against its reference rate (rest and
     turning plateaus), with the fitted line. Bottom row: corrected rate minus reference, deg/s, on
     that axis for every plateau used, against the plateau's rate about its turning axis and
-    coloured by that axis (so off-axis points show the cross-axis error)."""
+    coloured by that axis (so off-axis points show the cross-axis error).
+
+    Parameters
+    ----------
+    cal : GyroCalibration
+        A calibration with its plateaus, residuals (deg/s) and fitted sensitivity and bias.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Two rows by three axes (x, y, z).
+    """
     fig = Figure(figsize=(11.0, 6.0), layout="constrained")
     axes = fig.subplots(2, 3)
     ref = np.array([p.ref_dps for p in cal.plateaus]).reshape(-1, 3)

@@ -91,7 +91,20 @@ class LatencyCalibration:
 
 
 def latency_setting(delay_s: float, sample_rate_hz: float) -> float:
-    """``latency_s`` for a measured delay: d − T/2, clipped to [0, LATENCY_MAX_S]."""
+    """``latency_s`` for a measured delay: d − T/2, clipped to [0, LATENCY_MAX_S].
+
+    Parameters
+    ----------
+    delay_s : float
+        Measured delay of the gyro behind the reference, s.
+    sample_rate_hz : float
+        The log's sample rate, Hz (T = 1 / rate).
+
+    Returns
+    -------
+    float
+        The firmware's ``latency_s`` setting, s.
+    """
     return min(max(delay_s - 0.5 / sample_rate_hz, 0.0), LATENCY_MAX_S)
 
 
@@ -99,7 +112,24 @@ def find_steps(t: np.ndarray, ref: np.ndarray, tolerance_dps: float, margin_s: f
     """Index spans [i0, i1) where the reference changes: it moves by more than ``tolerance_dps`` across
     the 50 ms (at least one sample each side) around each sample of the span, runs closer than 0.2 s
     merged. A span within ``margin_s`` of either end of the log is left out, since the delay needs the
-    reference on both sides of it."""
+    reference on both sides of it.
+
+    Parameters
+    ----------
+    t : numpy.ndarray, shape (N,)
+        Sample times, s, increasing.
+    ref : numpy.ndarray, shape (N,)
+        Reference rate, deg/s.
+    tolerance_dps : float
+        Smallest change across 50 ms that counts as a step, deg/s.
+    margin_s : float
+        Spans closer than this to either end of the log are dropped, s.
+
+    Returns
+    -------
+    list of (int, int)
+        Index spans [i0, i1) of the reference's steps, in time order.
+    """
     n = len(t)
     h = max(1, int(round(0.025 / float(np.median(np.diff(t))))))
     moving = np.zeros(n, bool)
@@ -131,7 +161,29 @@ def _line(x: np.ndarray, y: np.ndarray) -> tuple[float, float, float]:
 def fit_delay(t, ref, raw, use, max_delay_s: float):
     """The least-squares delay of ``raw[use]`` behind ``ref`` (both sampled at ``t``) in [−max, max]:
     (d, a, c, ss, se_fit, grid_s, grid_ss), d NaN when the best is at the search's edge.
-    ``use`` must keep t − d inside the log for every d."""
+    ``use`` must keep t − d inside the log for every d.
+
+    Parameters
+    ----------
+    t : numpy.ndarray, shape (N,)
+        Sample times, s.
+    ref : numpy.ndarray, shape (N,)
+        Reference rate, deg/s.
+    raw : numpy.ndarray, shape (N,)
+        Gyro readings of one axis, raw units.
+    use : numpy.ndarray of bool, shape (N,)
+        The samples to fit.
+    max_delay_s : float
+        Half-width of the delay search, s.
+
+    Returns
+    -------
+    tuple
+        (d, a, c, ss, se_fit, grid_s, grid_ss): delay d in s (NaN at the search's edge), the line
+        raw = a * ref(t - d) + c (a in raw units per deg/s, c in raw units), its residual sum of squares
+        (raw units^2), the delay's standard error in s (inf when unknown), the trial delays (M,) in s and
+        the residual sum of squares at each (M,).
+    """
     from scipy.optimize import minimize_scalar
 
     tu, y = t[use], raw[use]
@@ -169,6 +221,28 @@ def measure_delay(rec: GyroRecord, axis: str | None = None, *, max_delay_s: floa
 
     The reference is the reference column with the widest range (the table axis, signed as
     logged); readings at the ADC's rails are left out.
+
+    Parameters
+    ----------
+    rec : GyroRecord
+        A rate-table log: times (N,) s, readings (N, 3) raw units, reference rates (N, 3) deg/s.
+    axis : {"x", "y", "z"} or None, optional
+        The gyro axis to fit; by default the reference axis with the widest range.
+    max_delay_s : float, optional
+        Half-width of the delay search, s, in (0, LATENCY_MAX_S].
+    tolerance_dps : float, optional
+        Smallest reference change across 50 ms that counts as a step, deg/s.
+
+    Returns
+    -------
+    LogDelay
+        The delay and its standard errors (s), the fitted line, r^2, the per-step delays and the search curve.
+
+    Raises
+    ------
+    LatencyError
+        When the log has no rate step, too few usable samples, a gyro axis that does not follow the
+        table, or a best delay at the search's edge.
     """
     if not (math.isfinite(max_delay_s) and 0.0 < max_delay_s <= LATENCY_MAX_S):
         raise LatencyError(f"the delay search must be in (0, {LATENCY_MAX_S:g}] s, got {max_delay_s!r}")
@@ -226,6 +300,28 @@ def calibrate_latency(records, axis: str | None = None, *, max_delay_s: float = 
     The logs must share one sample rate (T/2 of it is taken off the delay). When they disagree by
     more than their uncertainties allow (chi-square per degree of freedom above 1), the
     combined uncertainty is scaled up by its square root.
+
+    Parameters
+    ----------
+    records : iterable of GyroRecord
+        Rate-table logs at one sample rate.
+    axis : {"x", "y", "z"} or None, optional
+        The gyro axis to fit, as :func:`measure_delay` takes it.
+    max_delay_s : float, optional
+        Half-width of the delay search, s.
+    tolerance_dps : float, optional
+        Smallest reference change across 50 ms that counts as a step, deg/s.
+
+    Returns
+    -------
+    LatencyCalibration
+        The per-log delays, the combined delay and its standard error (s), the sample rate (Hz),
+        the firmware's ``latency_s`` (s) and notes.
+
+    Raises
+    ------
+    LatencyError
+        For no logs, logs at different sample rates, or any log :func:`measure_delay` refuses.
     """
     records = list(records)
     if not records:

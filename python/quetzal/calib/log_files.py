@@ -21,7 +21,22 @@ TIME_LIMIT = 1e10
 
 def is_sim_log(path, raw_unit: str, *, error) -> bool:
     """Whether ``path`` is a simulator log.npz (by its zip signature) rather than a CSV; a simulator log
-    holds ADC counts, so another ``raw_unit`` than "auto" or "counts" is refused for it."""
+    holds ADC counts, so another ``raw_unit`` than "auto" or "counts" is refused for it.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The log file.
+    raw_unit : str
+        The unit asked for the readings ("auto", "counts" or a physical unit).
+    error : type
+        The exception class to raise (the calling lab's error).
+
+    Returns
+    -------
+    bool
+        True for a simulator log.npz, False for anything else (read as a CSV).
+    """
     path = Path(path)
     try:
         with path.open("rb") as fh:
@@ -36,7 +51,32 @@ def is_sim_log(path, raw_unit: str, *, error) -> bool:
 def read_table(path, required: tuple, groups: tuple = (), optional: tuple = (), *, error) -> tuple[dict, list]:
     """A CSV log as {column: (N,) floats} for the required columns, the optional single columns
     present and each group of columns present in full (a partial group is an error), with the
-    numbered data rows. Other columns are ignored. Time ``t`` must increase."""
+    numbered data rows. Other columns are ignored. Time ``t`` must increase.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The CSV file (UTF-8, ``#`` comment lines allowed, a header line first).
+    required : tuple of str
+        Columns that must be present; must include "t" (s).
+    groups : tuple of tuple of str, optional
+        Column groups (e.g. gx, gy, gz) read when all present.
+    optional : tuple of str, optional
+        Single columns read when present.
+    error : type
+        The exception class to raise.
+
+    Returns
+    -------
+    tuple of (dict, list)
+        Column name -> values, numpy.ndarray shape (N,); and the N data rows as (line number, text).
+
+    Raises
+    ------
+    error
+        When the file cannot be read, lacks a column, has a partial group, fewer than 2 rows, a
+        non-finite or unphysical value, or a time that does not increase.
+    """
     path = Path(path)
     try:
         lines = path.read_text(encoding="utf-8-sig").splitlines()
@@ -102,7 +142,33 @@ def _numbers(path, header, rows, use, error) -> np.ndarray:
 
 
 def raw_unit(path, raw: np.ndarray, asked: str, unit: str, prefix: str, *, error) -> str:
-    """``asked`` ("counts", ``unit`` or "auto": whole numbers on every axis are counts)."""
+    """``asked`` ("counts", ``unit`` or "auto": whole numbers on every axis are counts).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The log, for messages.
+    raw : numpy.ndarray, shape (N, 3)
+        The readings.
+    asked : str
+        "auto", "counts" or ``unit``.
+    unit : str
+        The sensor's physical unit, e.g. "deg/s" or "m/s^2".
+    prefix : str
+        The columns' prefix ("g", "a"), for messages.
+    error : type
+        The exception class to raise.
+
+    Returns
+    -------
+    str
+        "counts" or ``unit``.
+
+    Raises
+    ------
+    error
+        For another ``asked``, or whole numbers on some axes and fractions on others.
+    """
     if asked in ("counts", unit):
         return asked
     if asked != "auto":
@@ -118,7 +184,25 @@ def raw_unit(path, raw: np.ndarray, asked: str, unit: str, prefix: str, *, error
 
 
 def load_sim_log(path, *, error):
-    """A simulator log.npz and its stored scenario, parsed: (Log, Scenario)."""
+    """A simulator log.npz and its stored scenario, parsed: (Log, Scenario).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A simulator log.npz.
+    error : type
+        The exception class to raise.
+
+    Returns
+    -------
+    tuple of (Log, Scenario)
+        The log and the scenario it ran.
+
+    Raises
+    ------
+    error
+        When the file is not a log or its stored scenario does not parse.
+    """
     from quetzal import sim
     from quetzal.sim.log import Log
 
@@ -138,6 +222,17 @@ def load_sim_log(path, *, error):
 
 
 def write_json(path, doc: dict, *, error) -> None:
+    """Writes ``doc`` to ``path`` as indented JSON; ``error`` (one line) if it cannot.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file to write.
+    doc : dict
+        A JSON-ready document.
+    error : type
+        The exception class to raise.
+    """
     try:
         Path(path).write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
     except OSError as exc:

@@ -112,7 +112,27 @@ def _median_tau(steps: tuple[StepFit, ...], direction: str) -> float | None:
 
 
 def analyse_motor(series: MotorSeries, st: Settings) -> tuple[MotorResult, list[str]]:
-    """One motor's characterisation and the warnings it raises (also kept in its notes)."""
+    """One motor's characterisation and the warnings it raises (also kept in its notes).
+
+    Parameters
+    ----------
+    series : MotorSeries
+        One motor's bench data: duty (%), rpm, and optionally time (s), thrust (N), torque (N m),
+        voltage (V) and current (A), each shape (N,).
+    st : Settings
+        The analysis settings (spin threshold in rpm, fit modes, ESC duty range in %, mass in kg, ...).
+
+    Returns
+    -------
+    tuple of (MotorResult, list of str)
+        The motor's start and saturation duty (%), fits, hover point, time constants (s) and notes;
+        and the warnings among those notes.
+
+    Raises
+    ------
+    MotorDataError
+        When a step log has no held duty.
+    """
     notes, warnings = [], []
     thr = st.spin_threshold_rpm
     extra = (series.thrust_n, series.torque_nm, series.voltage_v, series.current_a)

@@ -70,7 +70,20 @@ class ThrustCurve:
 
 
 def levels(duty_pct: np.ndarray, *values: np.ndarray):
-    """Distinct duties (ascending) and the NaN-ignoring mean of each of ``values`` at each."""
+    """Distinct duties (ascending) and the NaN-ignoring mean of each of ``values`` at each.
+
+    Parameters
+    ----------
+    duty_pct : array_like, shape (N,)
+        Duty of each sample, %.
+    *values : array_like, shape (N,)
+        Quantities measured with it (rpm, current in A, ...).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        The distinct duties (L,) in %, then the mean of each of ``values`` at each, (L,) (NaN where none is finite).
+    """
     key = np.round(np.asarray(duty_pct, dtype=float), DUTY_DECIMALS)
     uniq, inverse = np.unique(key, return_inverse=True)
     means = []
@@ -90,6 +103,20 @@ def start_duty(duty_lv: np.ndarray, rpm_lv: np.ndarray, threshold_rpm: float):
 
     Returns (duty or None, note or None): None when the motor never spins; the lowest duty,
     with a note, when it already spins there.
+
+    Parameters
+    ----------
+    duty_lv : numpy.ndarray, shape (L,)
+        Distinct duties, %, ascending.
+    rpm_lv : numpy.ndarray, shape (L,)
+        Mean rpm at each.
+    threshold_rpm : float
+        Speed above which the motor counts as spinning, rpm.
+
+    Returns
+    -------
+    tuple of (float or None, str or None)
+        The start duty in % and a note.
     """
     spin = rpm_lv > threshold_rpm
     if not spin.any():
@@ -116,6 +143,20 @@ def detect_saturation(duty_lv: np.ndarray, rpm_lv: np.ndarray, slope_ratio: floa
     squares, with at least two levels on each side. A plateau is accepted when the levels at
     and above c rise, fitted by a line, at less than ``slope_ratio`` times the rising slope p'(c).
     Returns (c, p(c)) or None.
+
+    Parameters
+    ----------
+    duty_lv : numpy.ndarray, shape (L,)
+        Distinct spinning duties, %, ascending.
+    rpm_lv : numpy.ndarray, shape (L,)
+        Mean rpm at each.
+    slope_ratio : float, optional
+        Largest slope of the plateau as a fraction of the rising slope.
+
+    Returns
+    -------
+    tuple of (float, float) or None
+        The knee's duty in % and rpm there, or None without a plateau (or with fewer than 4 levels).
     """
     from scipy.optimize import minimize_scalar
 
@@ -148,7 +189,22 @@ def detect_saturation(duty_lv: np.ndarray, rpm_lv: np.ndarray, slope_ratio: floa
 def fit_poly(x: np.ndarray, y: np.ndarray, mode: str = "auto") -> PolyFit:
     """Linear or quadratic least squares; "auto" keeps the quadratic term when an F-test
     (p < 0.01) says it explains the residual and there are at least 4 distinct x; "quadratic"
-    needs 3 distinct x, else the fit is linear."""
+    needs 3 distinct x, else the fit is linear.
+
+    Parameters
+    ----------
+    x : array_like, shape (N,)
+        Abscissae (duty, %).
+    y : array_like, shape (N,)
+        Ordinates (rpm, N, ...).
+    mode : {"auto", "linear", "quadratic"}, optional
+        Degree selection.
+
+    Returns
+    -------
+    PolyFit
+        Coefficients in increasing powers (units of y per %^k), r^2, rms residual (unit of y) and N.
+    """
     from scipy import stats
 
     x, y = np.asarray(x, float), np.asarray(y, float)
@@ -172,7 +228,20 @@ def fit_poly(x: np.ndarray, y: np.ndarray, mode: str = "auto") -> PolyFit:
 
 
 def fit_square_law(omega_rad_s: np.ndarray, y: np.ndarray) -> SquareLaw:
-    """``y = k·ω²`` through the origin by least squares; se = s/√Σω⁴ with s² = SSE/(n − 1)."""
+    """``y = k·ω²`` through the origin by least squares; se = s/√Σω⁴ with s² = SSE/(n − 1).
+
+    Parameters
+    ----------
+    omega_rad_s : array_like, shape (N,)
+        Rotor speeds, rad/s.
+    y : array_like, shape (N,)
+        Thrust (N) or torque (N m).
+
+    Returns
+    -------
+    SquareLaw
+        k (N s^2 or N m s^2), its standard error, the rms residual (unit of y), the relative rms and N.
+    """
     x = np.asarray(omega_rad_s, float) ** 2
     y = np.asarray(y, float)
     sxx = float(np.sum(x * x))
@@ -189,6 +258,24 @@ def fit_thrust_curve(duty_pct: np.ndarray, thrust_n: np.ndarray, zero_duty_pct: 
 
     Fitting A and B rather than normalising by the largest measured thrust keeps that one
     noisy point from setting the scale. None when A + B <= 0 (thrust not rising).
+
+    Parameters
+    ----------
+    duty_pct : array_like, shape (N,)
+        Duties, %.
+    thrust_n : array_like, shape (N,)
+        Thrust at each, N.
+    zero_duty_pct, full_duty_pct : float
+        Duties taken as u = 0 (the start) and u = 1 (full), %.
+    esc_min_duty_pct, esc_max_duty_pct : float
+        The ESC's duty range, %, for the normalised start and full points.
+
+    Returns
+    -------
+    ThrustCurve or None
+        The factor f and its standard error, A + B (N), the duty range (%), the rms residual (N), N,
+        f clipped for PX4 ([0, 1]) and ArduPilot ([-1, 1]) and the start and full points as fractions
+        of the ESC range; None when thrust does not rise.
     """
     u = (np.asarray(duty_pct, float) - zero_duty_pct) / (full_duty_pct - zero_duty_pct)
     t = np.asarray(thrust_n, float)
@@ -211,7 +298,22 @@ def fit_thrust_curve(duty_pct: np.ndarray, thrust_n: np.ndarray, zero_duty_pct: 
 
 
 def solve_poly(fit: PolyFit, y: float, lo: float, hi: float) -> float | None:
-    """The smallest x in [lo, hi] with fit(x) = y, or None."""
+    """The smallest x in [lo, hi] with fit(x) = y, or None.
+
+    Parameters
+    ----------
+    fit : PolyFit
+        A polynomial fit.
+    y : float
+        The value sought, in the fit's unit.
+    lo, hi : float
+        The interval searched, in the unit of x.
+
+    Returns
+    -------
+    float or None
+        The smallest real root in [lo, hi], or None.
+    """
     coeffs = np.array(fit.coeffs, dtype=float)
     coeffs[0] -= y
     roots = np.polynomial.polynomial.polyroots(coeffs)

@@ -36,14 +36,36 @@ _TAIL = 0.4  # the last 40 % of a hold is its settled part
 
 
 def holds(duty_pct: np.ndarray) -> list[tuple[int, int]]:
-    """Index ranges [a, b) over which the commanded duty stays constant, in order."""
+    """Index ranges [a, b) over which the commanded duty stays constant, in order.
+
+    Parameters
+    ----------
+    duty_pct : array_like, shape (N,)
+        Commanded duty of each sample, %.
+
+    Returns
+    -------
+    list of (int, int)
+        Sample index ranges [a, b), covering 0..N.
+    """
     change = np.flatnonzero(np.abs(np.diff(np.asarray(duty_pct, float))) > 1e-9) + 1
     edges = np.concatenate([[0], change, [len(duty_pct)]])
     return [(int(a), int(b)) for a, b in zip(edges[:-1], edges[1:])]
 
 
 def tail(a: int, b: int) -> slice:
-    """The settled part of hold [a, b): its last 40 %, at least one sample."""
+    """The settled part of hold [a, b): its last 40 %, at least one sample.
+
+    Parameters
+    ----------
+    a, b : int
+        The hold's sample index range [a, b).
+
+    Returns
+    -------
+    slice
+        The indices of its settled tail.
+    """
     return slice(min(b - 1, a + int(math.floor((1.0 - _TAIL) * (b - a)))), b)
 
 
@@ -60,6 +82,27 @@ def fit_step(t: np.ndarray, rpm: np.ndarray, n_before: int, duty_from: float, du
     step is taken at the last sample before it, and the dead time (>= 0) absorbs where the
     command fell between samples and the ESC's frame latency. None when rpm moves less than
     ``min_change_rpm`` or fewer than 4 samples follow the step.
+
+    Parameters
+    ----------
+    t : array_like, shape (N,)
+        Sample times, s.
+    rpm : array_like, shape (N,)
+        Rotor speed, rpm.
+    n_before : int
+        How many leading samples belong to the previous hold.
+    duty_from, duty_to : float
+        Duty before and after the step, %.
+    min_change_rpm : float
+        Smallest speed change fitted, rpm.
+    threshold_rpm : float
+        Spin threshold, rpm: a step from below it is flagged as a start.
+
+    Returns
+    -------
+    StepFit or None
+        Step time (s), duties (%), speeds before and after (rpm), direction, time constant and its
+        standard error (s), dead time (s), rms residual (rpm) and sample count.
     """
     from scipy.optimize import curve_fit
 
@@ -101,6 +144,24 @@ def steady_from_log(t: np.ndarray, duty: np.ndarray, rpm: np.ndarray, threshold_
     Returns (duty (H,), rpm (H,), tuple of (H,) means of each ``extra`` array over the
     settled tails, steps). A hold's rpm is the fitted final speed of its step when the step
     resolves a time constant, else the mean of its settled tail. Holds under 3 samples are skipped.
+
+    Parameters
+    ----------
+    t : numpy.ndarray, shape (N,)
+        Sample times, s.
+    duty : numpy.ndarray, shape (N,)
+        Commanded duty, %.
+    rpm : numpy.ndarray, shape (N,)
+        Rotor speed, rpm.
+    threshold_rpm : float
+        Spin threshold, rpm.
+    extra : tuple of numpy.ndarray, shape (N,), optional
+        Other measured quantities (thrust N, torque N m, voltage V, current A).
+
+    Returns
+    -------
+    tuple
+        (duty (H,) %, rpm (H,), tuple of (H,) arrays in the units of ``extra``, tuple of StepFit).
     """
     rng_rpm = float(np.nanmax(rpm) - np.nanmin(rpm)) if len(rpm) else 0.0
     out_d, out_r, out_x, steps = [], [], [[] for _ in extra], []

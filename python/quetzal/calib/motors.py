@@ -84,13 +84,39 @@ class MotorsReport:
 
 
 def vrms_speed(vrms_v, kv_rpm_per_v: float = PAPER_KV_RPM_PER_V):
-    """``(rpm, deg/s, rad/s)`` of ω = Kv·V; a revolution per minute is 360/60 = 6 deg/s."""
+    """``(rpm, deg/s, rad/s)`` of ω = Kv·V; a revolution per minute is 360/60 = 6 deg/s.
+
+    Parameters
+    ----------
+    vrms_v : array_like
+        Motor RMS voltage, V.
+    kv_rpm_per_v : float, optional
+        The motor's Kv, rpm/V.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        Rotor speed in rpm, deg/s and rad/s, each of the shape of ``vrms_v``.
+    """
     rpm = kv_rpm_per_v * np.asarray(vrms_v, dtype=float)
     return rpm, 6.0 * rpm, rpm * RPM_TO_RAD_S
 
 
 def derive_table2(rows, kv_rpm_per_v: float = PAPER_KV_RPM_PER_V) -> tuple[Table2Derived, ...]:
-    """``rows`` of (motor, duty %, Vrms V) -> Table 2's derived columns."""
+    """``rows`` of (motor, duty %, Vrms V) -> Table 2's derived columns.
+
+    Parameters
+    ----------
+    rows : iterable of (int, float, float)
+        (motor, duty in %, Vrms in V).
+    kv_rpm_per_v : float, optional
+        The motors' Kv, rpm/V.
+
+    Returns
+    -------
+    tuple of Table2Derived
+        Per row: motor, duty (%), Vrms (V), speed in rpm, deg/s and rad/s.
+    """
     out = []
     for motor, duty, vrms in rows:
         rpm, deg_s, rad_s = vrms_speed(vrms, kv_rpm_per_v)
@@ -99,7 +125,18 @@ def derive_table2(rows, kv_rpm_per_v: float = PAPER_KV_RPM_PER_V) -> tuple[Table
 
 
 def paper_table2(kv_rpm_per_v: float = PAPER_KV_RPM_PER_V) -> tuple[Table2Derived, ...]:
-    """The paper's Table 2 (as :mod:`quetzal.paper` holds it) through :func:`derive_table2`."""
+    """The paper's Table 2 (as :mod:`quetzal.paper` holds it) through :func:`derive_table2`.
+
+    Parameters
+    ----------
+    kv_rpm_per_v : float, optional
+        The motors' Kv, rpm/V.
+
+    Returns
+    -------
+    tuple of Table2Derived
+        Table 2's rows with their speeds (rpm, deg/s, rad/s).
+    """
     from quetzal.paper import TABLE2_PRINTED  # imports the compiled core: only when asked
 
     return derive_table2([(m, float(pwm), float(mv) / 1000.0) for _, m, pwm, mv, _, _ in TABLE2_PRINTED],
@@ -122,7 +159,19 @@ def _quantity(m: MotorResult, name: str):
 
 
 def spread(motors: tuple[MotorResult, ...]) -> tuple[Spread, ...]:
-    """Max − min (and as % of the mean) of each quantity that at least two motors have."""
+    """Max − min (and as % of the mean) of each quantity that at least two motors have.
+
+    Parameters
+    ----------
+    motors : tuple of MotorResult
+        The motors' results.
+
+    Returns
+    -------
+    tuple of Spread
+        Per quantity: name, unit, lowest and highest value, their difference (in that unit) and as %
+        of the mean, and which motors.
+    """
     out = []
     for name, unit in _SPREAD:
         have = [(m.motor, _quantity(m, name)) for m in motors if _quantity(m, name) is not None]
@@ -137,7 +186,27 @@ def spread(motors: tuple[MotorResult, ...]) -> tuple[Spread, ...]:
 
 
 def analyse(series: list[MotorSeries], st: Settings, derived: tuple[Table2Derived, ...] = ()) -> MotorsReport:
-    """The whole bench: every motor, their spread, warnings and the max-duty flags."""
+    """The whole bench: every motor, their spread, warnings and the max-duty flags.
+
+    Parameters
+    ----------
+    series : list of MotorSeries
+        Bench data, one series per motor.
+    st : Settings
+        Analysis settings.
+    derived : tuple of Table2Derived, optional
+        Table 2-style rows from a Vrms column, kept in the report.
+
+    Returns
+    -------
+    MotorsReport
+        Every motor's result, the spread between motors, warnings and max-duty flags.
+
+    Raises
+    ------
+    MotorDataError
+        With no data, when no motor spins, or as :func:`analyse_motor` raises it.
+    """
     if not series:
         raise MotorDataError("no motor data")
     results, warnings = [], []

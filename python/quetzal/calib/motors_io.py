@@ -37,7 +37,26 @@ _UNITLESS = {"thrust": ("thrust_n", "thrust_g"), "torque": ("torque_nm",), "spee
 
 
 def read_bench(path: str | Path, kv_rpm_per_v: float = PAPER_KV_RPM_PER_V):
-    """``(series per motor, Table 2 rows derived from a Vrms column)`` from a bench CSV file."""
+    """``(series per motor, Table 2 rows derived from a Vrms column)`` from a bench CSV file.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        A bench CSV file (columns motor, duty_pct, rpm or omega_rad_s or vrms_v/vrms_mv, optional time,
+        thrust_n, torque_nm, voltage_v, current_a).
+    kv_rpm_per_v : float, optional
+        Kv, rpm/V, converting a Vrms column to speed.
+
+    Returns
+    -------
+    tuple
+        (list of MotorSeries, tuple of Table2Derived).
+
+    Raises
+    ------
+    MotorDataError
+        When the file cannot be read or its contents are not bench data.
+    """
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8-sig")
@@ -80,7 +99,27 @@ def _header(rows, name):
 
 
 def parse_bench(text: str, name: str = "bench", kv_rpm_per_v: float = PAPER_KV_RPM_PER_V):
-    """Like :func:`read_bench`, from the file's text; ``name`` labels the error messages."""
+    """Like :func:`read_bench`, from the file's text; ``name`` labels the error messages.
+
+    Parameters
+    ----------
+    text : str
+        The CSV text.
+    name : str, optional
+        The file's name, for messages.
+    kv_rpm_per_v : float, optional
+        Kv, rpm/V, converting a Vrms column to speed.
+
+    Returns
+    -------
+    tuple
+        (list of MotorSeries, tuple of Table2Derived).
+
+    Raises
+    ------
+    MotorDataError
+        For a missing or unitless column, mixed units, a bad row or no data.
+    """
     rows = ((i, r) for i, r in enumerate(csv.reader(io.StringIO(text)), start=1))
     _, header = _header(rows, name)
     missing = [c for c in ("motor", "duty_pct") if c not in header]
@@ -179,6 +218,18 @@ def figure(report: MotorsReport, series: list[MotorSeries] | None = None) -> Fig
     """rpm against duty with the fits; thrust against ω² with kF; normalised step responses.
 
     The step panel needs the timed ``series`` the report came from, and appears only for them.
+
+    Parameters
+    ----------
+    report : MotorsReport
+        The bench analysis.
+    series : list of MotorSeries or None, optional
+        The timed series it came from, for the step panel.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One to three panels side by side.
     """
     has_thrust = any(np.isfinite(m.level_thrust_n).any() for m in report.motors if m.level_thrust_n)
     has_steps = bool(series) and any(m.steps for m in report.motors)

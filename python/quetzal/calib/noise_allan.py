@@ -45,7 +45,22 @@ class AllanDeviation:
 
 
 def cluster_sizes(samples: int, points_per_decade: int = 10, max_fraction: float = 0.2) -> np.ndarray:
-    """Averaging factors m (tau = m / f_s), log-spaced from 1 to ``max_fraction`` of the samples, (n,) int."""
+    """Averaging factors m (tau = m / f_s), log-spaced from 1 to ``max_fraction`` of the samples, (n,) int.
+
+    Parameters
+    ----------
+    samples : int
+        Number of samples in the log, at least MIN_SAMPLES.
+    points_per_decade : int, optional
+        Density of the grid.
+    max_fraction : float, optional
+        Longest cluster as a fraction of the log, in (0, 0.5].
+
+    Returns
+    -------
+    numpy.ndarray of int64, shape (n,)
+        Distinct averaging factors m, ascending.
+    """
     if samples < MIN_SAMPLES:
         raise NoiseInputError(f"{samples} samples are too few for an Allan deviation (need {MIN_SAMPLES})")
     if not 0.0 < max_fraction <= 0.5:
@@ -61,6 +76,20 @@ def overlapping_adev(rate: np.ndarray, sample_rate_hz: float, m: np.ndarray) -> 
     sigma^2(m tau0) = sum_i (x[i+2m] - 2 x[i+m] + x[i])^2 / (2 (m tau0)^2 (N + 1 - 2m)) on the
     integrated signal x (angle for a gyro), whose cumulative sum makes each m cost O(N). The mean
     is taken out first: it cancels exactly, and x then stays small enough for float64.
+
+    Parameters
+    ----------
+    rate : numpy.ndarray, shape (N,)
+        Rate samples (rad/s for a gyro, m/s^2 for an accelerometer).
+    sample_rate_hz : float
+        Sample rate f_s, Hz (tau0 = 1 / f_s).
+    m : numpy.ndarray of int, shape (n,)
+        Averaging factors, each below N / 2.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,)
+        Allan deviation at tau = m tau0, in the unit of ``rate``.
     """
     y = np.asarray(rate, dtype=float)
     tau0 = 1.0 / sample_rate_hz
@@ -77,6 +106,20 @@ def edf_oadev(n_phase: int, m, alpha) -> np.ndarray:
 
     ``n_phase`` = rate samples + 1; ``alpha`` is the frequency-noise exponent: 2 white PM (slope -1),
     0 white FM (-1/2, white rate noise), -1 flicker FM (0), -2 random-walk FM (+1/2).
+
+    Parameters
+    ----------
+    n_phase : int
+        Number of phase (integrated) samples, rate samples + 1.
+    m : array_like of int
+        Averaging factors.
+    alpha : array_like of int
+        Noise exponent per factor (2, 0, -1 or -2); broadcast with ``m``.
+
+    Returns
+    -------
+    numpy.ndarray
+        Equivalent degrees of freedom, the broadcast shape of ``m`` and ``alpha``; NaN for another alpha.
     """
     n = float(n_phase)
     m, alpha = np.broadcast_arrays(np.asarray(m, float), np.asarray(alpha))
@@ -112,7 +155,32 @@ def _non_decreasing(values: np.ndarray, weights: np.ndarray) -> np.ndarray:
 
 def allan_deviation(rate, sample_rate_hz: float, *, points_per_decade: int = 10, max_fraction: float = 0.2,
                     confidence: float = ONE_SIGMA) -> AllanDeviation:
-    """The overlapping Allan deviation of ``rate`` (N,) with its confidence interval (see the class)."""
+    """The overlapping Allan deviation of ``rate`` (N,) with its confidence interval (see the class).
+
+    Parameters
+    ----------
+    rate : array_like, shape (N,)
+        One axis of rate samples (rad/s or m/s^2), finite.
+    sample_rate_hz : float
+        Sample rate, Hz.
+    points_per_decade : int, optional
+        Density of the tau grid.
+    max_fraction : float, optional
+        Longest cluster as a fraction of the log, in (0, 0.5].
+    confidence : float, optional
+        Confidence level of the interval, in (0, 1); one sigma by default.
+
+    Returns
+    -------
+    AllanDeviation
+        tau (n,) s, m (n,), the deviation and its interval bounds (n,) in the unit of ``rate``,
+        the EDF and local slope (n,), the confidence, sample rate (Hz) and N.
+
+    Raises
+    ------
+    NoiseInputError
+        For a non-1-D or non-finite input, a bad rate or confidence, too few samples or a constant signal.
+    """
     y = np.asarray(rate, dtype=float)
     if y.ndim != 1:
         raise NoiseInputError(f"expected one axis of samples, got an array of shape {y.shape}")

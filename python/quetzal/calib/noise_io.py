@@ -187,7 +187,29 @@ def _load_npz(path: Path, rate) -> Channels:
 
 
 def load_log(path, rate: float | None = None, columns: str | None = None, unit: str | None = None) -> Channels:
-    """A CSV or a simulator log.npz as :class:`Channels`; :class:`LogError` (one line) when it cannot be used."""
+    """A CSV or a simulator log.npz as :class:`Channels`; :class:`LogError` (one line) when it cannot be used.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A CSV log or a simulator log.npz.
+    rate : float or None, optional
+        Sample rate, Hz; by default from the time column.
+    columns : str or None, optional
+        The CSV columns to analyse (CSV only).
+    unit : str or None, optional
+        The CSV readings' unit (CSV only).
+
+    Returns
+    -------
+    Channels
+        The channels to analyse, in SI units (rad/s, m/s^2), with the sample rate in Hz.
+
+    Raises
+    ------
+    LogError
+        When the file is missing or cannot be used.
+    """
     path = Path(path)
     if not path.is_file():
         raise LogError(f"{path}: no such file")

@@ -20,7 +20,19 @@ _UNITS = {
 
 
 def in_units(axis: AxisNoise) -> dict:
-    """The three terms with their units spelled out in the keys, for reports and JSON."""
+    """The three terms with their units spelled out in the keys, for reports and JSON.
+
+    Parameters
+    ----------
+    axis : AxisNoise
+        One axis' noise terms, SI units.
+
+    Returns
+    -------
+    dict
+        "white_noise", "bias_instability" and "random_walk", each with values in SI and in the
+        datasheet unit (keys name the units), intervals and tau ranges (s).
+    """
     u = _UNITS[axis.sensor]
 
     def line(term: str, fit: SlopeFit) -> dict:
@@ -39,7 +51,18 @@ def in_units(axis: AxisNoise) -> dict:
 
 
 def unit_labels(sensor: str) -> dict:
-    """{term: (name, SI unit, datasheet unit, factor SI -> datasheet)} for ``"gyro"`` or ``"acc"``."""
+    """{term: (name, SI unit, datasheet unit, factor SI -> datasheet)} for ``"gyro"`` or ``"acc"``.
+
+    Parameters
+    ----------
+    sensor : {"gyro", "acc"}
+        The sensor.
+
+    Returns
+    -------
+    dict of str to tuple
+        "white", "bias" and "random_walk" -> (term name, SI unit, datasheet unit, factor SI -> datasheet).
+    """
     return dict(_UNITS[sensor])
 
 
@@ -50,6 +73,27 @@ def kalibr_yaml(axes, sample_rate_hz: float, rostopic: str = "/imu0", source: st
     no axis is noisier than the file says. Units as in Kalibr's wiki (IMU Noise Model):
     noise densities rad/s/sqrt(Hz) and m/s^2/sqrt(Hz), random walks rad/s^2/sqrt(Hz) and
     m/s^3/sqrt(Hz), continuous time; ``update_rate`` in Hz.
+
+    Parameters
+    ----------
+    axes : sequence of AxisNoise
+        Three gyro and three accelerometer axes.
+    sample_rate_hz : float
+        The IMU's rate, Hz (``update_rate``).
+    rostopic : str, optional
+        The IMU's ROS topic.
+    source : str, optional
+        The log's name, written in the header comment.
+
+    Returns
+    -------
+    str
+        The YAML text.
+
+    Raises
+    ------
+    NoiseInputError
+        Without all six axes.
     """
     by = {s: [a for a in axes if a.sensor == s] for s in ("gyro", "acc")}
     if len(by["gyro"]) != 3 or len(by["acc"]) != 3:
@@ -84,6 +128,18 @@ def figure(axes, title: str = ""):
 
     One panel per sensor present (gyro in rad/s, accelerometer in m/s^2). Fitted lines are solid
     over the tau range they were fitted on and dotted beyond; bounds are not drawn.
+
+    Parameters
+    ----------
+    axes : sequence of AxisNoise
+        The analysed axes (gyro in rad/s, accelerometer in m/s^2).
+    title : str, optional
+        The figure's title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One log-log panel per sensor.
     """
     from matplotlib.figure import Figure
 

@@ -132,6 +132,16 @@ def resolution(rate) -> float | None:
 
     Quantisation of the rate itself is white: it adds LSB / sqrt(12 f_s) to the noise density
     (in quadrature) when the noise spans a count or more.
+
+    Parameters
+    ----------
+    rate : array_like, shape (N,)
+        One axis of samples, in any unit.
+
+    Returns
+    -------
+    float or None
+        The smallest step between the levels (the LSB), in the unit of ``rate``, or None when not quantised.
     """
     levels = np.unique(np.asarray(rate, dtype=float))
     if len(levels) < 2 or len(levels) > max(8, len(rate) // 20):
@@ -142,7 +152,32 @@ def resolution(rate) -> float | None:
 
 
 def analyse_axis(rate, sample_rate_hz: float, name: str = "axis", sensor: str = "gyro", **kwargs) -> AxisNoise:
-    """Allan deviation and the three noise terms of one axis; ``kwargs`` go to :func:`allan_deviation`."""
+    """Allan deviation and the three noise terms of one axis; ``kwargs`` go to :func:`allan_deviation`.
+
+    Parameters
+    ----------
+    rate : array_like, shape (N,)
+        One axis of samples: rad/s for a gyro, m/s^2 for an accelerometer.
+    sample_rate_hz : float
+        Sample rate, Hz.
+    name : str, optional
+        The axis' label ("gyro x", ...).
+    sensor : {"gyro", "acc"}, optional
+        Which sensor the samples are from (sets the units of the terms).
+    **kwargs
+        ``points_per_decade``, ``max_fraction``, ``confidence`` of :func:`allan_deviation`.
+
+    Returns
+    -------
+    AxisNoise
+        The Allan deviation, white noise (rad/s/sqrt(Hz) or m/s^2/sqrt(Hz)), bias instability
+        (rad/s or m/s^2), random walk (rad/s^2/sqrt(Hz) or m/s^3/sqrt(Hz)) and the quantisation step.
+
+    Raises
+    ------
+    NoiseInputError
+        For another sensor, or as :func:`allan_deviation` raises it.
+    """
     if sensor not in ("gyro", "acc"):
         raise NoiseInputError(f"sensor must be 'gyro' or 'acc', got {sensor!r}")
     a = allan_deviation(rate, sample_rate_hz, **kwargs)

@@ -46,7 +46,14 @@ class Chain:
 
 
 def default_chain() -> Chain:
-    """The C core's qz_gyro_default_settings(), read from the compiled core (float32 values as written)."""
+    """The C core's qz_gyro_default_settings(), read from the compiled core (float32 values as written).
+
+    Returns
+    -------
+    Chain
+        ADC reference (V), full scale (counts), zero-rate voltages (3,) V, sensitivities (3,) V per
+        reading unit and the reading unit in rad/s.
+    """
     from quetzal.core import lib
 
     s = lib.qz_gyro_default_settings()
@@ -55,7 +62,14 @@ def default_chain() -> Chain:
 
 
 def default_acc_chain() -> Chain:
-    """The C core's qz_acc_default_settings(): the same analog chain, readings in m/s^2."""
+    """The C core's qz_acc_default_settings(): the same analog chain, readings in m/s^2.
+
+    Returns
+    -------
+    Chain
+        ADC reference (V), full scale (counts), zero-g voltages (3,) V, sensitivities (3,) V per
+        reading unit and the reading unit's factor.
+    """
     from quetzal.core import lib
 
     s = lib.qz_acc_default_settings()
@@ -69,7 +83,20 @@ def _f32(value: float) -> float:
 
 
 def chain_from_scenario_gyro(gyro: dict, base: Chain) -> Chain:
-    """``base`` with the analog keys a scenario's [firmware.gyro] overrides."""
+    """``base`` with the analog keys a scenario's [firmware.gyro] overrides.
+
+    Parameters
+    ----------
+    gyro : dict
+        A scenario's [firmware.gyro] table (SI units: V, counts, rad/s).
+    base : Chain
+        The chain whose other keys are kept.
+
+    Returns
+    -------
+    Chain
+        The chain with the scenario's analog keys.
+    """
     names = ("adc_vref_v", "adc_full_scale", "zero_rate_v", "sensitivity_v_per_unit", "reading_unit_rad_s")
     return Chain(**{n: (tuple(gyro[n]) if isinstance(gyro.get(n), (list, tuple)) else gyro.get(n, getattr(base, n)))
                     for n in names})
@@ -118,6 +145,26 @@ def gyro_in_readings(cal: dict, chain: Chain, what: str = "calibration") -> tupl
 
     A matrix row with null/NaN (an axis the fit could not calibrate) gets the nominal identity
     scale ``reading_unit_rad_s`` on its diagonal; a null bias becomes 0 reading units.
+
+    Parameters
+    ----------
+    cal : dict
+        A gyro calibration document (kind "gyro_calibration"): matrix and bias in counts or deg/s.
+    chain : Chain
+        The firmware's counts -> reading chain the calibration is converted through.
+    what : str, optional
+        The document's name, for messages.
+
+    Returns
+    -------
+    tuple
+        (cal_matrix, numpy.ndarray (3, 3), rad/s per reading unit; cal_bias, numpy.ndarray (3,),
+        reading units; notes, list of str).
+
+    Raises
+    ------
+    ParamsError
+        When the document is not a gyro calibration or holds infinite values.
     """
     unit, matrix, bias = _calibration(cal, "gyro_calibration", "gyro", "deg/s", what)
     if np.any(np.isinf(matrix)) or np.any(np.isinf(bias)):
@@ -141,6 +188,25 @@ def acc_in_readings(cal: dict, chain: Chain, what: str = "accelerometer") -> tup
     """An accelerometer calibration document -> (cal_matrix (3, 3) m/s^2 per reading unit, cal_bias (3,) readings).
 
     The gyro's algebra: counts = (reading + z) / c, so cal_matrix = matrix / c and cal_bias = c bias - z.
+
+    Parameters
+    ----------
+    cal : dict
+        An accelerometer calibration document (kind "acc_calibration"): matrix and bias in counts or m/s^2.
+    chain : Chain
+        The firmware's counts -> reading chain for the accelerometer.
+    what : str, optional
+        The document's name, for messages.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        (cal_matrix (3, 3), m/s^2 per reading unit; cal_bias (3,), reading units).
+
+    Raises
+    ------
+    ParamsError
+        When the document is not an accelerometer calibration or holds non-finite values.
     """
     unit, matrix, bias = _calibration(cal, "acc_calibration", "accelerometer", "m/s^2", what)
     if not (np.all(np.isfinite(matrix)) and np.all(np.isfinite(bias))):
@@ -153,6 +219,23 @@ def esc_from_motors(doc: dict, what: str = "motors") -> tuple[list, list, list]:
 
     min is the start duty (the lowest that turns the motor), max the highest usable duty
     (where the rpm stops rising): the firmware's throttle 0..1 then spans the motor's real range.
+
+    Parameters
+    ----------
+    doc : dict
+        A motor calibration document (the JSON of ``quetzal calibrate motors``).
+    what : str, optional
+        The document's name, for messages.
+
+    Returns
+    -------
+    tuple of (list of float, list of float, list of str)
+        min_duty_pct and max_duty_pct of motors 1..4, % of the PWM period, and notes.
+
+    Raises
+    ------
+    ParamsError
+        When a motor is missing or lacks a start or usable-maximum duty.
     """
     motors = doc.get("motors") if isinstance(doc, dict) else None
     if not isinstance(motors, list):
@@ -179,7 +262,27 @@ def ahrs_from_latency(doc: dict, estimator_rate_hz: float, what: str = "latency"
     updating at estimator_rate_hz: the measured delay less half the estimator's period (its
     integration already takes each gyro sample for the period it ends), clipped to EST_LATENCY's
     range. The delay is the sensor's, in seconds, so it holds at any rate; the half period is the
-    estimator's, which is why the setting is worked out here and not where the delay was measured."""
+    estimator's, which is why the setting is worked out here and not where the delay was measured.
+
+    Parameters
+    ----------
+    doc : dict
+        A latency calibration document (kind "latency_calibration", ``delay_s`` in s).
+    estimator_rate_hz : float
+        The estimator's update rate, Hz.
+    what : str, optional
+        The document's name, for messages.
+
+    Returns
+    -------
+    tuple of (dict, list of str)
+        {"latency_s": value in s} and notes.
+
+    Raises
+    ------
+    ParamsError
+        For another document, a bad delay or a non-positive rate.
+    """
     from quetzal.calib.latency import LATENCY_MAX_S, latency_setting
 
     if not isinstance(doc, dict) or doc.get("kind") != "latency_calibration":
@@ -203,7 +306,37 @@ def params_document(cal: dict, chain: Chain, motors: dict | None = None, sources
                     acc: dict | None = None, acc_chain: Chain | None = None, latency: dict | None = None,
                     estimator_rate_hz: float | None = None) -> dict:
     """The parameter file (format_version 1) as a JSON-ready dict; estimator_rate_hz is needed with
-    a latency document (the setting is the delay less half the estimator's period)."""
+    a latency document (the setting is the delay less half the estimator's period).
+
+    Parameters
+    ----------
+    cal : dict
+        A gyro calibration document.
+    chain : Chain
+        The gyro's counts -> reading chain.
+    motors : dict or None, optional
+        A motor calibration document, for the ESC duty range.
+    sources : dict or None, optional
+        Where each document came from ("gyro", "motors", "acc", "latency" -> name).
+    acc : dict or None, optional
+        An accelerometer calibration document.
+    acc_chain : Chain or None, optional
+        The accelerometer's chain; the core's default when None.
+    latency : dict or None, optional
+        A latency calibration document.
+    estimator_rate_hz : float or None, optional
+        The estimator's rate, Hz; required with ``latency``.
+
+    Returns
+    -------
+    dict
+        The document (kind "firmware_params"): firmware sections, calibrated axes, sources, notes and units.
+
+    Raises
+    ------
+    ParamsError
+        When a document is invalid, or ``latency`` comes without ``estimator_rate_hz``.
+    """
     cal_matrix, cal_bias, notes = gyro_in_readings(cal, chain, (sources or {}).get("gyro", "calibration"))
     gyro = {"cal_matrix": [[_g(v) for v in row] for row in cal_matrix], "cal_bias": [_g(v) for v in cal_bias]}
     if cal.get("raw_unit") == "counts":
@@ -248,7 +381,25 @@ def _g(value: float) -> float:
 
 def firmware_sections(doc: dict, what: str = "params") -> dict:
     """The {'gyro': {...}, 'esc': {...}, 'acc': {...}, 'ahrs': {...}} overrides of a parameter file, checked
-    for shape only."""
+    for shape only.
+
+    Parameters
+    ----------
+    doc : dict
+        A parameter document, as :func:`params_document` writes it.
+    what : str, optional
+        Its name, for messages.
+
+    Returns
+    -------
+    dict of str to dict
+        Section ("gyro", "esc", "acc", "ahrs") -> its keys, in firmware units.
+
+    Raises
+    ------
+    ParamsError
+        For another kind or format version, or a 'firmware' that does not hold those tables.
+    """
     if not isinstance(doc, dict) or doc.get("kind") != "firmware_params":
         raise ParamsError(f"{what}: not a firmware parameter file "
                           "(kind must be 'firmware_params', from quetzal params)")
