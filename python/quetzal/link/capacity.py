@@ -28,6 +28,13 @@ class TelemetryLoad:
 
     @property
     def fraction(self) -> float:
+        """The share of the link's capacity the telemetry takes.
+
+        Returns
+        -------
+        float
+            ``bytes_per_s / capacity_bytes_per_s``, dimensionless (above 1: the link cannot carry it).
+        """
         return self.bytes_per_s / self.capacity_bytes_per_s
 
 

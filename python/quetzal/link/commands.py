@@ -229,7 +229,18 @@ def manual_control(link, throttle: float) -> None:
 
 
 class Throttle:
-    """The throttle the ground station holds, in [0, 1], moved in steps (the paper's speed keys)."""
+    """The throttle the ground station holds, in [0, 1], moved in steps (the paper's speed keys).
+
+    Parameters
+    ----------
+    step : float, optional
+        The change per key press, as a fraction of full throttle, in (0, 0.5] (default 0.05).
+
+    Raises
+    ------
+    LinkError
+        (one line) When ``step`` is outside (0, 0.5].
+    """
 
     def __init__(self, step: float = 0.05):
         if not 0.0 < step <= 0.5:
@@ -238,13 +249,34 @@ class Throttle:
         self.value = 0.0
 
     def up(self) -> float:
+        """Raises the throttle by one step, at most to 1.
+
+        Returns
+        -------
+        float
+            The new throttle, in [0, 1].
+        """
         self.value = min(1.0, round(self.value + self.step, 6))
         return self.value
 
     def down(self) -> float:
+        """Lowers the throttle by one step, at least to 0.
+
+        Returns
+        -------
+        float
+            The new throttle, in [0, 1].
+        """
         self.value = max(0.0, round(self.value - self.step, 6))
         return self.value
 
     def zero(self) -> float:
+        """Cuts the throttle to 0.
+
+        Returns
+        -------
+        float
+            The new throttle, 0.0.
+        """
         self.value = 0.0
         return self.value

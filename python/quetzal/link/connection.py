@@ -26,7 +26,16 @@ GCS_COMPONENT_ID = 190            # MAV_COMP_ID_MISSIONPLANNER, as QGC and MAVPr
 
 
 class Subscription:
-    """Messages of the given names, queued as they arrive, until the ``with`` block ends."""
+    """Messages of the given names, queued as they arrive, until the ``with`` block ends.
+
+    Parameters
+    ----------
+    link : Link
+        The link whose receive thread offers every message; :meth:`Link.subscribe` makes one and
+        registers it, and leaving the ``with`` block unregisters it.
+    names : iterable of str
+        The MAVLink message names to queue (``"COMMAND_ACK"``, ``"PARAM_VALUE"``...).
+    """
 
     def __init__(self, link: "Link", names):
         self._link = link
@@ -38,7 +47,20 @@ class Subscription:
             self._queue.put(msg)
 
     def get(self, timeout: float, predicate=None):
-        """The next queued message for which ``predicate`` holds, or None after ``timeout`` s."""
+        """The next queued message for which ``predicate`` holds, or None after ``timeout`` s.
+
+        Parameters
+        ----------
+        timeout : float
+            How long to wait in all, s (messages that fail ``predicate`` are dropped meanwhile).
+        predicate : callable or None, optional
+            ``predicate(msg) -> bool``; None takes the first message queued.
+
+        Returns
+        -------
+        pymavlink message or None
+            The first matching message, or None when none came within ``timeout``.
+        """
         deadline = time.monotonic() + timeout
         while True:
             remaining = deadline - time.monotonic()
@@ -52,7 +74,13 @@ class Subscription:
                 return msg
 
     def drain(self) -> list:
-        """Everything queued, without waiting."""
+        """Everything queued, without waiting.
+
+        Returns
+        -------
+        list of pymavlink message
+            The queued messages in arrival order (empty when none); the queue is left empty.
+        """
         out = []
         while not self._queue.empty():
             out.append(self._queue.get_nowait())
@@ -97,7 +125,18 @@ def read_key_file(path: str | Path) -> bytes:
 
 
 class Link:
-    """A started MAVLink connection; make one with :func:`quetzal.link.open_link`."""
+    """A started MAVLink connection; make one with :func:`quetzal.link.open_link`.
+
+    Parameters
+    ----------
+    conn : pymavlink mavfile
+        The open connection (``mavutil.mavudp`` or ``mavutil.mavserial``); the link's receive
+        thread is its only reader, and :meth:`close` closes it.
+    url : LinkUrl
+        Where ``conn`` goes, for messages and :attr:`serial_baud`.
+    heartbeat_hz : float, optional
+        The rate of the ground station's HEARTBEAT, Hz (default 1); 0 or less sends none.
+    """
 
     def __init__(self, conn, url: LinkUrl, *, heartbeat_hz: float = 1.0):
         self.url = url
@@ -123,11 +162,19 @@ class Link:
 
     # ---- life cycle
     def start(self) -> "Link":
+        """Starts the receive thread and, unless ``heartbeat_hz`` was 0, the heartbeat thread.
+
+        Returns
+        -------
+        Link
+            This link, so that ``Link(...).start()`` reads as one expression.
+        """
         for t in self._threads:
             t.start()
         return self
 
     def close(self) -> None:
+        """Stops the threads (waiting up to 1 s for each), the tlog and the connection."""
         self._stop.set()
         for t in self._threads:
             if t.is_alive() and t is not threading.current_thread():
@@ -147,20 +194,51 @@ class Link:
     # ---- sending
     @property
     def mav(self):
-        """The pymavlink MAVLink object, for its ``*_encode`` methods."""
+        """The pymavlink MAVLink object, for its ``*_encode`` methods.
+
+        Returns
+        -------
+        pymavlink MAVLink
+            The connection's ``mav``: ``link.send(link.mav.heartbeat_encode(...))``.
+        """
         return self._conn.mav
 
     @property
     def serial_baud(self) -> int | None:
+        """The serial link's baud rate.
+
+        Returns
+        -------
+        int or None
+            The baud rate, bit/s, of a ``serial:`` link; None for a UDP one.
+        """
         return self.url.baud if self.url.kind == "serial" else None
 
     def send(self, msg) -> None:
-        """Packs and sends one message (from any thread)."""
+        """Packs and sends one message (from any thread), recording it in the tlog if one is open.
+
+        Parameters
+        ----------
+        msg : pymavlink message
+            A message made with one of :attr:`mav`'s ``*_encode`` methods.
+        """
         with self._send_lock:
             self._conn.mav.send(msg)
             self._log(msg)
 
     def target(self) -> tuple[int, int]:
+        """The vehicle the link talks to: the sender of the first vehicle HEARTBEAT heard.
+
+        Returns
+        -------
+        tuple of (int, int)
+            Its (system id, component id), for the ``target_system``/``target_component`` fields.
+
+        Raises
+        ------
+        LinkError
+            (one line) When no vehicle heartbeat has been heard yet.
+        """
         if self.vehicle is None:
             raise LinkError("no vehicle heard yet (wait for its heartbeat first)")
         return self.vehicle
@@ -181,6 +259,20 @@ class Link:
 
     # ---- receiving
     def subscribe(self, *names: str) -> Subscription:
+        """Queues the messages of the given names from now on; use it in a ``with`` block.
+
+        Open it *before* sending the request whose reply it waits for.
+
+        Parameters
+        ----------
+        *names : str
+            The MAVLink message names to queue, e.g. ``"COMMAND_ACK"``.
+
+        Returns
+        -------
+        Subscription
+            Registered already; leaving its ``with`` block unregisters it.
+        """
         sub = Subscription(self, names)
         with self._subs_lock:
             self._subs.append(sub)
@@ -192,11 +284,35 @@ class Link:
                 self._subs.remove(sub)
 
     def add_listener(self, callback) -> None:
-        """``callback(msg)`` for every valid message, called on the receive thread (keep it short)."""
+        """``callback(msg)`` for every valid message, called on the receive thread (keep it short).
+
+        Parameters
+        ----------
+        callback : callable
+            ``callback(msg) -> None``, called with each message received, bad packets left out.
+        """
         self._listeners.append(callback)
 
     def wait_heartbeat(self, timeout: float = 5.0):
-        """The vehicle's first HEARTBEAT; :class:`LinkTimeout` when none comes in ``timeout`` s."""
+        """The vehicle's first HEARTBEAT; :class:`LinkTimeout` when none comes in ``timeout`` s.
+
+        Parameters
+        ----------
+        timeout : float, optional
+            How long to wait, s (default 5); it returns at once when one was heard already.
+
+        Returns
+        -------
+        pymavlink message
+            The vehicle's latest HEARTBEAT.
+
+        Raises
+        ------
+        LinkTimeout
+            (one line) When no vehicle heartbeat came within ``timeout``.
+        LinkError
+            (one line) When the receive thread stopped (a serial adapter pulled out...).
+        """
         if not self._vehicle_seen.wait(timeout):
             if self.error:
                 raise LinkError(f"{self.url}: {self.error}")
@@ -204,6 +320,13 @@ class Link:
         return self.last_heartbeat
 
     def quality(self) -> LinkQuality:
+        """The link's quality now: loss, rates, the age of the vehicle's heartbeat.
+
+        Returns
+        -------
+        LinkQuality
+            A snapshot (rates in Hz over the last 2 s; loss over the whole session).
+        """
         return self._quality.snapshot()
 
     def _rx_loop(self) -> None:
@@ -250,6 +373,24 @@ class Link:
 
     # ---- tlog (pymavlink's format: 8-byte big-endian microseconds since 1970, then the packet)
     def start_tlog(self, path: str | Path) -> Path:
+        """Records every message sent and received to a tlog, closing any tlog open before.
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+            The file, appended to (pymavlink's format: 8-byte big-endian microseconds since 1970,
+            then the packet).
+
+        Returns
+        -------
+        pathlib.Path
+            ``path``, also kept as ``tlog_path``.
+
+        Raises
+        ------
+        LinkError
+            (one line) When the file cannot be opened.
+        """
         path = Path(path)
         try:
             f = open(path, "ab")
@@ -262,6 +403,7 @@ class Link:
         return path
 
     def stop_tlog(self) -> None:
+        """Closes the tlog, if one is open."""
         with self._tlog_lock:
             f, self._tlog = self._tlog, None
         if f:
@@ -269,6 +411,13 @@ class Link:
 
     @property
     def recording(self) -> bool:
+        """Whether a tlog is being written.
+
+        Returns
+        -------
+        bool
+            True between :meth:`start_tlog` and :meth:`stop_tlog`.
+        """
         return self._tlog is not None
 
     def _log(self, msg) -> None:
@@ -279,7 +428,20 @@ class Link:
     # ---- signing
     def enable_signing(self, key: bytes, link_id: int = 0) -> None:
         """Signs everything sent with ``key`` (32 bytes); unsigned replies are still accepted,
-        since a vehicle may sign only what it must."""
+        since a vehicle may sign only what it must.
+
+        Parameters
+        ----------
+        key : bytes
+            The 32-byte MAVLink 2 secret key (see :func:`read_key_file`).
+        link_id : int, optional
+            The MAVLink 2 signing link id, 0..255 (default 0).
+
+        Raises
+        ------
+        LinkError
+            (one line) When ``key`` is not 32 bytes.
+        """
         if len(key) != 32:
             raise LinkError("a MAVLink 2 signing key is 32 bytes")
         with self._send_lock:

@@ -17,6 +17,15 @@ class CommandFailed(LinkError):
     """A COMMAND_LONG answered with a result other than MAV_RESULT_ACCEPTED.
 
     ``result`` is the MAV_RESULT value, ``result_name`` its name (e.g. 'MAV_RESULT_DENIED').
+
+    Parameters
+    ----------
+    message : str
+        The one-line message.
+    result : int
+        The MAV_RESULT of the COMMAND_ACK.
+    result_name : str
+        Its name, e.g. 'MAV_RESULT_DENIED'.
     """
 
     def __init__(self, message: str, result: int, result_name: str):

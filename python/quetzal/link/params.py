@@ -36,9 +36,23 @@ class Param:
 
     @property
     def is_integer(self) -> bool:
+        """Whether the parameter has an integer MAV_PARAM_TYPE (UINT8 to INT32).
+
+        Returns
+        -------
+        bool
+            True for an integer type, False for REAL32.
+        """
         return self.type in INTEGER_TYPES
 
     def text(self) -> str:
+        """The value as a parameter file writes it.
+
+        Returns
+        -------
+        str
+            The whole number of an integer parameter, else the value to 7 significant digits.
+        """
         return str(int(self.value)) if self.is_integer else f"{self.value:.7g}"
 
 
@@ -103,7 +117,25 @@ def _check_name(name: str) -> bytes:
 
 
 class ParamClient:
-    """Parameters of the link's vehicle; ``encoding`` 'auto', 'c_cast' or 'bytewise'."""
+    """Parameters of the link's vehicle; ``encoding`` 'auto', 'c_cast' or 'bytewise'.
+
+    Parameters
+    ----------
+    link : Link
+        A started link that has heard the vehicle's heartbeat.
+    timeout : float, optional
+        How long to wait for each reply, s (default 1).
+    tries : int, optional
+        How many times a request is sent before giving up (default 3).
+    encoding : str, optional
+        How the vehicle carries integer values in the float: 'c_cast', 'bytewise', or 'auto'
+        (the default: asked from AUTOPILOT_VERSION's capabilities when first needed).
+
+    Raises
+    ------
+    LinkError
+        (one line) For an unknown ``encoding``.
+    """
 
     def __init__(self, link, *, timeout: float = 1.0, tries: int = 3, encoding: str = "auto"):
         if encoding not in ("auto", "c_cast", "bytewise"):
@@ -139,7 +171,23 @@ class ParamClient:
         return Param(msg.param_id, decode_value(msg.param_value, msg.param_type, enc), msg.param_type, index)
 
     def fetch_all(self, progress=None) -> dict[str, Param]:
-        """Every parameter, by name; missing indices re-requested up to ``tries`` rounds."""
+        """Every parameter, by name; missing indices re-requested up to ``tries`` rounds.
+
+        Parameters
+        ----------
+        progress : callable or None, optional
+            ``progress(received, count)``, called after each PARAM_VALUE (for a progress bar).
+
+        Returns
+        -------
+        dict of str to Param
+            Every parameter of the vehicle, by name (also kept in ``params``).
+
+        Raises
+        ------
+        LinkError
+            (one line) When no PARAM_VALUE comes, or some indices never arrive.
+        """
         sysid, compid = self.link.target()
         raw: dict[int, object] = {}
         with self.link.subscribe("PARAM_VALUE") as sub:
@@ -192,7 +240,23 @@ class ParamClient:
         return None
 
     def get(self, name: str) -> Param:
-        """One parameter by name, read from the vehicle."""
+        """One parameter by name, read from the vehicle.
+
+        Parameters
+        ----------
+        name : str
+            The parameter's name, 1-16 ASCII characters.
+
+        Returns
+        -------
+        Param
+            Its value as the vehicle has it now (also kept in ``params``).
+
+        Raises
+        ------
+        ParamError
+            (one line) For a malformed name or one the vehicle does not answer.
+        """
         raw = _check_name(name)
         sysid, compid = self.link.target()
         msg = self._request(raw, lambda: self.link.send(
@@ -204,7 +268,25 @@ class ParamClient:
         return p
 
     def set(self, name: str, value: float) -> Param:
-        """Sets and verifies; :class:`ParamError` naming the kept value when the vehicle refuses."""
+        """Sets and verifies; :class:`ParamError` naming the kept value when the vehicle refuses.
+
+        Parameters
+        ----------
+        name : str
+            The parameter's name, 1-16 ASCII characters.
+        value : float
+            The new value, finite; a whole number for an integer parameter.
+
+        Returns
+        -------
+        Param
+            The parameter as the vehicle echoed it, equal to ``value`` (to float32 for REAL32).
+
+        Raises
+        ------
+        ParamError
+            (one line) For a bad name or value, no answer, or a value the vehicle rejected.
+        """
         raw = _check_name(name)
         if not (isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)):
             raise ParamError(f"{name}: {value!r} is not a finite number")

@@ -34,6 +34,13 @@ class QualityTracker:
     """Accumulates packets; :meth:`snapshot` gives a :class:`LinkQuality`.
 
     ``clock`` (seconds, monotonic) is injectable so the tests control time.
+
+    Parameters
+    ----------
+    window_s : float, optional
+        The sliding window over which rates are counted, s (default 2).
+    clock : callable, optional
+        ``clock() -> float``, monotonic time in s (default :func:`time.monotonic`).
     """
 
     def __init__(self, window_s: float = 2.0, clock=time.monotonic):
@@ -47,7 +54,21 @@ class QualityTracker:
         self._heartbeat_t: float | None = None
 
     def add(self, src: tuple[int, int], seq: int, name: str, nbytes: int, vehicle_heartbeat: bool = False) -> None:
-        """One packet from ``src`` = (system, component) with sequence number ``seq``."""
+        """One packet from ``src`` = (system, component) with sequence number ``seq``.
+
+        Parameters
+        ----------
+        src : tuple of (int, int)
+            The sender's (system id, component id); sequence numbers are counted per sender.
+        seq : int
+            The packet's MAVLink sequence number, 0..255.
+        name : str
+            The message name, for the per-message rates.
+        nbytes : int
+            The packet's length on the wire, bytes.
+        vehicle_heartbeat : bool, optional
+            True for the vehicle's HEARTBEAT, which restarts the heartbeat age.
+        """
         now = self._clock()
         with self._lock:
             last = self._last_seq.get(src)
@@ -68,6 +89,13 @@ class QualityTracker:
             self._recent.popleft()
 
     def snapshot(self) -> LinkQuality:
+        """The quality now.
+
+        Returns
+        -------
+        LinkQuality
+            Counts and loss (%) over the whole session, rates (Hz, bytes/s) over the last ``window_s``.
+        """
         now = self._clock()
         with self._lock:
             self._trim(now)

@@ -31,7 +31,13 @@ class LinkUrl:
     baud: int = 0
 
     def mavutil_device(self) -> str:
-        """The device string pymavlink's mavutil.mavlink_connection takes."""
+        """The device string pymavlink's mavutil.mavlink_connection takes.
+
+        Returns
+        -------
+        str
+            ``udpin:HOST:PORT``, ``udpout:HOST:PORT`` or the serial device path.
+        """
         if self.kind == "udp":
             return f"udpin:{self.host}:{self.port}"
         if self.kind == "udpout":
