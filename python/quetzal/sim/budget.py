@@ -58,7 +58,13 @@ class Cost:
 
     @property
     def steps(self) -> int:
-        """Ticks and plant steps together: what the run's time is proportional to."""
+        """Ticks and plant steps together: what the run's time is proportional to.
+
+        Returns
+        -------
+        int
+            ``ticks + plant_steps``, compared with :attr:`Limits.max_steps`.
+        """
         return self.ticks + self.plant_steps
 
 
@@ -73,7 +79,24 @@ class Limits:
 
     @classmethod
     def from_environment(cls, environ=None) -> "Limits":
-        """The defaults, with ``QUETZAL_SIM_MAX_MEMORY_GIB`` and ``QUETZAL_SIM_MAX_STEPS`` over them."""
+        """The defaults, with ``QUETZAL_SIM_MAX_MEMORY_GIB`` and ``QUETZAL_SIM_MAX_STEPS`` over them.
+
+        Parameters
+        ----------
+        environ : mapping of str to str or None, optional
+            The environment to read; None reads :data:`os.environ`. A variable that is empty or
+            only whitespace counts as unset.
+
+        Returns
+        -------
+        Limits
+            With ``memory_from``/``steps_from`` naming the variable for each value it set.
+
+        Raises
+        ------
+        ScenarioError
+            (one line) When a set variable is not a positive finite number.
+        """
         environ = os.environ if environ is None else environ
         limits = cls()
         if environ.get(MEMORY_ENV, "").strip():
@@ -83,9 +106,37 @@ class Limits:
         return limits
 
     def with_memory(self, gib: float, origin: str) -> "Limits":
+        """These limits with another memory limit.
+
+        Parameters
+        ----------
+        gib : float
+            The largest peak memory of a run, GiB (2**30 bytes).
+        origin : str
+            Where the value came from, for the refusal's message (e.g. "--max-memory").
+
+        Returns
+        -------
+        Limits
+            A new one; the step limit and its origin unchanged.
+        """
         return Limits(gib, self.max_steps, origin, self.steps_from)
 
     def with_steps(self, steps: float, origin: str) -> "Limits":
+        """These limits with another step limit.
+
+        Parameters
+        ----------
+        steps : float
+            The largest number of firmware ticks plus plant RK4 steps of a run.
+        origin : str
+            Where the value came from, for the refusal's message (e.g. "--max-steps").
+
+        Returns
+        -------
+        Limits
+            A new one; the memory limit and its origin unchanged.
+        """
         return Limits(self.max_memory_gib, steps, self.memory_from, origin)
 
 

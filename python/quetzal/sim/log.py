@@ -120,6 +120,16 @@ class Log:
         The file appears whole or not at all: it is written to a temporary file beside ``path`` and
         renamed over it, so an interrupted save (a signal, a full disk) leaves any previous file
         as it was and no partial one.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The file to write (by convention ending in .npz), replaced if it exists.
+
+        Returns
+        -------
+        pathlib.Path
+            ``path``.
         """
         path = Path(path)
         meta = {"scenario_name": np.array(self.scenario), "scenario_toml": np.array(self.scenario_text),
@@ -132,7 +142,23 @@ class Log:
 
     @classmethod
     def load(cls, path) -> "Log":
-        """Reads a file written by :meth:`save`; ValueError (one line) if it is not one."""
+        """Reads a file written by :meth:`save`; ValueError (one line) if it is not one.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            A .npz log, of the current format or of format 1 (whose missing fields get defaults).
+
+        Returns
+        -------
+        Log
+            The run, its arrays read-only with the shapes of :data:`FIELDS`.
+
+        Raises
+        ------
+        ValueError
+            (one line) When the file cannot be read or is not a quetzal sim log.
+        """
         try:
             with np.load(Path(path), allow_pickle=False) as data:
                 v1 = "format_version" in data and int(data["format_version"]) == 1

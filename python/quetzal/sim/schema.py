@@ -22,7 +22,17 @@ DEG = math.pi / 180.0
 
 
 class ScenarioError(ValueError):
-    """A bad scenario: ``str()`` is one line naming the file, the key and the problem."""
+    """A bad scenario: ``str()`` is one line naming the file, the key and the problem.
+
+    Parameters
+    ----------
+    source : str
+        Where the value came from: the file's path, "environment", the command line's overrides...
+    key : str
+        The dotted key, e.g. "scenario.duration_s".
+    problem : str
+        What is wrong with it; its whitespace (newlines included) is collapsed to single spaces.
+    """
 
     def __init__(self, source: str, key: str, problem: str):
         self.source, self.key, self.problem = source, key, " ".join(str(problem).split())
@@ -30,7 +40,15 @@ class ScenarioError(ValueError):
 
 
 class Bad(Exception):
-    """Raised by the checkers below; the parser adds the file name and re-raises ScenarioError."""
+    """Raised by the checkers below; the parser adds the file name and re-raises ScenarioError.
+
+    Parameters
+    ----------
+    key : str
+        The dotted key, e.g. "mount.table_axis_body".
+    problem : str
+        What is wrong with its value.
+    """
 
     def __init__(self, key: str, problem: str):
         super().__init__(key, problem)
