@@ -178,6 +178,11 @@ class QuetzalSettings:
 
         A hovering vehicle hardly rotates, so the general tune's longer time constant would pass
         more gyro drift into its attitude; docs/attitude.md compares the two.
+
+        Returns
+        -------
+        QuetzalSettings
+            Every field as the compiled core's ``qz_ahrs_flight_settings()`` sets it (float32 values).
         """
         c = lib.qz_ahrs_flight_settings()
         return cls(**{f.name: getattr(c, f.name) for f in dataclasses.fields(cls)})

@@ -53,7 +53,13 @@ class AxisLine:
 
     @property
     def gain(self) -> float:
-        """The normalised gain 1/m of (1.13)-(1.15), deg/s per raw unit."""
+        """The normalised gain 1/m of (1.13)-(1.15), deg/s per raw unit.
+
+        Returns
+        -------
+        float
+            ``1 / m``, deg/s per raw unit.
+        """
         return 1.0 / self.m
 
 
@@ -95,7 +101,13 @@ class GyroCalibration:
 
     @property
     def residual_rms_ppm_fs(self) -> float:
-        """Residual RMS in parts per million of the calibrated full scale (the largest plateau rate)."""
+        """Residual RMS in parts per million of the calibrated full scale (the largest plateau rate).
+
+        Returns
+        -------
+        float
+            ``1e6 * residual_rms_dps / full_scale_dps``, ppm of full scale.
+        """
         return 1e6 * self.residual_rms_dps / self.full_scale_dps
 
 

@@ -80,7 +80,13 @@ class GyroRecord:
 
     @property
     def sample_rate_hz(self) -> float:
-        """1 / the median sample interval."""
+        """1 / the median sample interval.
+
+        Returns
+        -------
+        float
+            1 / the median of ``diff(t)``, Hz (robust to the odd dropped or doubled sample).
+        """
         return float(1.0 / np.median(np.diff(self.t)))
 
 

@@ -40,7 +40,15 @@ class Chain:
     reading_unit_rad_s: float = math.pi / 180.0
 
     def counts_to_reading(self) -> tuple[np.ndarray, np.ndarray]:
-        """(c, z), both (3,): reading = c · counts − z, c in reading units per count, z in reading units."""
+        """(c, z), both (3,): reading = c · counts − z, c in reading units per count, z in reading units.
+
+        Returns
+        -------
+        c : numpy.ndarray, shape (3,)
+            Per axis, ``adc_vref_v / adc_full_scale / sensitivity_v_per_unit``: reading units per ADC count.
+        z : numpy.ndarray, shape (3,)
+            Per axis, ``zero_rate_v / sensitivity_v_per_unit``: the zero-rate offset, reading units.
+        """
         sens = np.asarray(self.sensitivity_v_per_unit, float)
         return self.adc_vref_v / self.adc_full_scale / sens, np.asarray(self.zero_rate_v, float) / sens
 
