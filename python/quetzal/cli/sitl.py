@@ -15,6 +15,11 @@ from quetzal.sitl import DEFAULT_SCENARIO
 
 __all__ = ["register", "run"]
 
+# The UDP port QGroundControl listens on out of the box, whatever --gcs says: the well-known default
+# of QGC's automatic UDP link (also where PX4's and ArduPilot's SITL send), relied on here as such,
+# not looked up in QGC's documentation. Any other --gcs port needs a UDP link added in QGC by hand.
+QGC_UDP_PORT = 14550
+
 
 def register(sub) -> None:
     p = sub.add_parser(
@@ -118,7 +123,12 @@ def _banner(args, engine, transport, scenario, params) -> None:
     else:
         host, port = transport.local
         gh, gp = transport.gcs
-        print(f"quetzal sitl: UDP {host}:{port}, sending to {gh}:{gp}")
-        print(f"  connect: QGroundControl (listens on {gp} by default)   |   quetzal gcs udp:{gh}:{gp}   |   "
-              f"mavproxy.py --master=udpin:{gh}:{gp}")
+        print(f"quetzal sitl: UDP {host}:{port}, sending telemetry to {gh}:{gp} (--gcs)")
+        # Name the port the telemetry goes to, and QGC's own: with another --gcs, QGC sees nothing until told.
+        if gp == QGC_UDP_PORT:
+            qgc = f"QGroundControl on {gh} (listens on UDP {QGC_UDP_PORT} by default)"
+        else:
+            qgc = (f"QGroundControl listens on UDP {QGC_UDP_PORT}, not {gp}: it will not see this vehicle "
+                   f"unless given a UDP link on port {gp}")
+        print(f"  connect: {qgc}   |   quetzal gcs udp:{gh}:{gp}   |   mavproxy.py --master=udpin:{gh}:{gp}")
     print("  stop: Ctrl-C", flush=True)
