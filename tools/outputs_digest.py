@@ -11,7 +11,8 @@ sent, its ESC pulses, armed flag, vehicle flags and failsafe, tick by tick.
 
 Run it before a redesign and after: equal digests mean the same outputs bit for bit (on this
 machine and compiler; the digests are not portable across platforms, and are not meant to be).
-python/tests/test_redesign_identity.py compares the tree with the recorded baseline.
+Issue 14's redesign was held to a baseline recorded this way by a test that went once it landed
+(a test comparing the code with its own earlier output is otherwise a defect); git history has it.
 """
 
 from __future__ import annotations

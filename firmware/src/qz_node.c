@@ -93,6 +93,13 @@ QzStatus qz_node_link_stats(const QzNode *node, QzLinkStats *stats)
     return QZ_OK;
 }
 
+/* The pilot's command stream is live: a MANUAL_CONTROL within FS_CMD_TIMEOUT. */
+static bool command_live(const QzNode *n, uint64_t time_us)
+{
+    return n->has_command && time_us >= n->last_command_us &&
+           qz_us_to_s(time_us - n->last_command_us) <= n->link_settings.command_timeout_s;
+}
+
 static bool link_ok(const QzNode *n, uint64_t time_us)
 {
     if (!n->has_ground || time_us < n->last_ground_us) {
@@ -190,6 +197,11 @@ QzStatus qz_node_step(QzNode *node, const QzNodeInputs *in, QzNodeOutputs *out)
     vin.arm_command = node->arm_ack_pending; /* a new ARM command this tick */
     vin.kill = node->kill_request;
     vin.link_ok = link_ok(node, in->time_us);
+    /* The stream is expected once it has flowed while armed (or at the arming tick): a vehicle armed
+     * from a ground station that sends no MANUAL_CONTROL (MAVSDK, MAVProxy, QGC without a joystick)
+     * flies on the ground station's heartbeat alone, and FS_LINK_TIMEOUT guards it. */
+    bool live = command_live(node, in->time_us);
+    vin.command_lost = node->command_expected && !live;
     vin.battery_v = in->battery_v;
     vin.gyro_calibrated = node->gyro_calibrated;
     vin.motor_test = node->motor_test_request;
@@ -200,6 +212,7 @@ QzStatus qz_node_step(QzNode *node, const QzNodeInputs *in, QzNodeOutputs *out)
     node->motor_test_request = false;
     QzStatus status = qz_step(&node->vehicle, &vin, &out->vehicle);
     qz_node_after_step(node, in->time_us, &out->vehicle);
+    node->command_expected = out->vehicle.armed && (node->command_expected || live);
     report_arming(node, out->vehicle.armed);
     node->last_flags = out->vehicle.flags;
 

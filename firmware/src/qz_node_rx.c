@@ -37,6 +37,8 @@ static void manual_control(QzNode *n, const mavlink_message_t *msg, bool auth, u
     }
     n->last_ground_us = time_us;
     n->has_ground = true;
+    n->last_command_us = time_us;
+    n->has_command = true;
     /* z is the paper's speed command: 0..1000 -> throttle 0..1 to all motors. */
     if (mc.z != INT16_MAX) {
         n->throttle = axis(mc.z, 0.0f);

@@ -132,6 +132,7 @@ static const Entry kTable[] = {
     VI("FS_EST_ACTION", supervisor.action[2], CT_UINT, 0.0f, 2.0f),
     VI("FS_TILT_ACTION", supervisor.action[3], CT_UINT, 0.0f, 2.0f),
     VI("FS_BAT_ACTION", supervisor.action[4], CT_UINT, 0.0f, 2.0f),
+    VI("FS_CMD_ACTION", supervisor.action[5], CT_UINT, 0.0f, 2.0f),
     VF("MOT_TEST_MAX_THR", supervisor.motor_test_max_throttle, "", 0.0f, 1.0f),
     VF("MOT_TEST_MAX_S", supervisor.motor_test_max_s, "s", QZ_SUP_MOTOR_TEST_MIN_S, QZ_SUP_MOTOR_TEST_MAX_S),
     /* The attitude and rate controller (qz_control, docs/control.md), roll/pitch/yaw. */
@@ -155,6 +156,7 @@ static const Entry kTable[] = {
     VF("BAT_V_REF", battery_ref_v, "V", 0.0f, QZ_VEHICLE_BATTERY_REF_MAX_V),
     /* Link-loss failsafe, motor test caps, telemetry rates. */
     LF("FS_LINK_TIMEOUT", failsafe_timeout_s, "s", QZ_LINK_TIMEOUT_MIN_S, QZ_LINK_TIMEOUT_MAX_S),
+    LF("FS_CMD_TIMEOUT", command_timeout_s, "s", QZ_LINK_TIMEOUT_MIN_S, QZ_LINK_TIMEOUT_MAX_S),
     LF("SR_HEARTBEAT", rate_hz[0], "Hz", QZ_LINK_HEARTBEAT_MIN_HZ, QZ_LINK_HEARTBEAT_MAX_HZ),
     LF("SR_SYS_STATUS", rate_hz[1], "Hz", 0.0f, QZ_LINK_STREAM_MAX_HZ),
     LF("SR_ATTITUDE", rate_hz[2], "Hz", 0.0f, QZ_LINK_STREAM_MAX_HZ),
@@ -180,7 +182,11 @@ QzLinkSettings qz_link_default_settings(void)
 {
     QzLinkSettings s;
     memset(&s, 0, sizeof s);
-    s.failsafe_timeout_s = 0.5f;
+    /* The ground station's heartbeat comes at 1 Hz (QGroundControl, MAVProxy, MAVSDK): three missed
+     * ones are a lost station; the pilot's stream (MANUAL_CONTROL, >= 10 Hz while flying on it) keeps
+     * the paper's fast stop, like PX4's RC loss against its data-link loss (docs/safety.md). */
+    s.failsafe_timeout_s = 3.0f;
+    s.command_timeout_s = 0.5f;
     s.rate_hz[QZ_STREAM_HEARTBEAT] = 1.0f;
     s.rate_hz[QZ_STREAM_SYS_STATUS] = 1.0f;
     s.rate_hz[QZ_STREAM_ATTITUDE] = 10.0f;
@@ -197,6 +203,7 @@ static bool in_range(float x, float lo, float hi) { return x >= lo && x <= hi; }
 QzStatus qz_link_check_settings(const QzLinkSettings *s)
 {
     if (s == NULL || !in_range(s->failsafe_timeout_s, QZ_LINK_TIMEOUT_MIN_S, QZ_LINK_TIMEOUT_MAX_S) ||
+        !in_range(s->command_timeout_s, QZ_LINK_TIMEOUT_MIN_S, QZ_LINK_TIMEOUT_MAX_S) ||
         !in_range(s->rate_hz[QZ_STREAM_HEARTBEAT], QZ_LINK_HEARTBEAT_MIN_HZ, QZ_LINK_HEARTBEAT_MAX_HZ)) {
         return QZ_ERR_ARG;
     }

@@ -55,6 +55,7 @@ void qz_safety_update(QzSafety *s, const QzVehicleSettings *vs, const QzVehicleI
     QzSupervisorFacts f;
     f.dt_s = dt_s;
     f.link_ok = in->link_ok;
+    f.command_lost = in->command_lost;
     f.throttle = sp->throttle;
     f.gyro_calibrated = out->gyro_calibrated;
     f.gyro_fault = imu->gyro.saturated != 0 || !finite3(imu->gyro.rate) || stuck;

@@ -81,6 +81,11 @@ static bool fs_link(QzSupervisor *sup, const QzSupervisorFacts *f)
     (void)sup;
     return !f->link_ok;
 }
+static bool fs_command(QzSupervisor *sup, const QzSupervisorFacts *f)
+{
+    (void)sup;
+    return f->command_lost;
+}
 static bool fs_gyro(QzSupervisor *sup, const QzSupervisorFacts *f)
 {
     sup->gyro_fault_for_s = f->gyro_fault ? sup->gyro_fault_for_s + f->dt_s : 0.0f;
@@ -108,6 +113,7 @@ static const FailsafeRule FS_RULES[QZ_FS_COUNT] = {
     {QZ_FS_ESTIMATOR, "attitude estimate invalid", fs_estimator},
     {QZ_FS_TILT, "tilt limit", fs_tilt},
     {QZ_FS_BATTERY, "battery critical", fs_battery},
+    {QZ_FS_COMMAND, "pilot commands lost", fs_command},
 };
 
 QzSupervisorSettings qz_supervisor_default_settings(void)

@@ -147,26 +147,61 @@ static void manual_control_throttle_drives_every_esc(void)
     QZ_CHECK_NEAR(b.out.vehicle.esc.pulse_us[3], 1200.0, 0.01);
 }
 
-static void link_loss_disarms_after_the_timeout_the_same_tick(void)
+/* The pilot's command stream (MANUAL_CONTROL), flowing while armed, stops: the paper's fast stop,
+ * FS_CMD_TIMEOUT (0.5 s), in the first tick past it, while the ground station is still there. */
+static void command_stream_loss_disarms_after_its_timeout_the_same_tick(void)
 {
     bench_init(&b);
     bench_arm(&b);
-    uint64_t last = b.t_us - b.dt_us; /* the heartbeat of arm() */
+    gcs_heartbeat(&b);
     gcs_manual(&b, 500);
     bench_tick(&b);
-    last = b.t_us - b.dt_us; /* MANUAL_CONTROL counts as contact too */
+    uint64_t last = b.t_us - b.dt_us;
     while (b.t_us - last <= 500000u) {
-        bench_tick(&b); /* up to 0.5 s of silence: still armed */
+        gcs_heartbeat(&b); /* the ground station keeps its heartbeat: only the stream stops */
+        bench_tick(&b);    /* up to 0.5 s without MANUAL_CONTROL: still armed */
         QZ_CHECK(b.out.vehicle.armed && !b.out.failsafe);
     }
+    gcs_heartbeat(&b);
     bench_tick(&b); /* 0.6 s */
-    QZ_CHECK(b.out.failsafe && !b.out.vehicle.armed && !b.out.link_ok);
+    QZ_CHECK(b.out.failsafe && !b.out.vehicle.armed && b.out.link_ok);
+    QZ_CHECK(b.out.vehicle.decision.supervisor.failsafe == QZ_FS_COMMAND);
     for (int i = 0; i < 4; i++) {
         QZ_CHECK_NEAR(b.out.vehicle.esc.pulse_us[i], 1000.0, 1e-3);
     }
-    QZ_CHECK(bench_said(&b, "Failsafe: no ground link"));
+    QZ_CHECK(bench_said(&b, "Failsafe: pilot commands lost"));
+    gcs_heartbeat(&b);
     bench_tick(&b);
     QZ_CHECK(!b.out.failsafe); /* once per loss */
+}
+
+/* Armed from a ground station that sends no MANUAL_CONTROL (MAVSDK, MAVProxy and QGroundControl at
+ * their defaults): its 1 Hz heartbeat alone keeps the vehicle armed, and when it stops the vehicle
+ * disarms in the first tick past FS_LINK_TIMEOUT (3 s). This is what used to disarm a vehicle armed
+ * from MAVProxy 0.36-0.5 s after the arm. */
+static void a_1_hz_heartbeat_alone_keeps_it_armed_and_its_loss_disarms_after_the_timeout(void)
+{
+    bench_init(&b);
+    bench_settle(&b);
+    gcs_heartbeat(&b);
+    gcs_command(&b, MAV_CMD_COMPONENT_ARM_DISARM, 1, 0, 0, 0, 0, 0, 0);
+    bench_tick(&b);
+    QZ_CHECK(b.out.vehicle.armed);
+    for (int k = 0; k < 50; k++) { /* 5 s of a 1 Hz heartbeat at the 10 Hz loop */
+        if (k % 10 == 9) {
+            gcs_heartbeat(&b);
+        }
+        bench_tick(&b);
+        QZ_CHECK(b.out.vehicle.armed && !b.out.failsafe);
+    }
+    uint64_t last = b.t_us - b.dt_us; /* the last heartbeat came with the last tick of the loop */
+    while (b.t_us - last <= 3000000u) {
+        bench_tick(&b);
+        QZ_CHECK(b.out.vehicle.armed);
+    }
+    bench_tick(&b);
+    QZ_CHECK(b.out.failsafe && !b.out.vehicle.armed && !b.out.link_ok);
+    QZ_CHECK(bench_said(&b, "Failsafe: no ground link"));
 }
 
 static void hold_throttle_action_keeps_the_motors_on_link_loss(void)
@@ -174,11 +209,12 @@ static void hold_throttle_action_keeps_the_motors_on_link_loss(void)
     bench_init(&b);
     gcs_heartbeat(&b);
     gcs_param_set(&b, "FS_LINK_ACTION", 1.0f);
+    gcs_param_set(&b, "FS_CMD_ACTION", 1.0f);
     bench_tick(&b);
     bench_arm(&b);
     gcs_manual(&b, 500);
     bench_tick(&b);
-    for (int k = 0; k < 10; k++) {
+    for (int k = 0; k < 40; k++) { /* 4 s: past both timeouts */
         bench_tick(&b);
     }
     QZ_CHECK(b.out.vehicle.armed && !b.out.link_ok);
@@ -217,7 +253,8 @@ int main(void)
     QZ_RUN(attitude_and_imu_telemetry_describe_a_level_vehicle);
     QZ_RUN(arming_needs_the_link_and_low_throttle_and_says_why);
     QZ_RUN(manual_control_throttle_drives_every_esc);
-    QZ_RUN(link_loss_disarms_after_the_timeout_the_same_tick);
+    QZ_RUN(command_stream_loss_disarms_after_its_timeout_the_same_tick);
+    QZ_RUN(a_1_hz_heartbeat_alone_keeps_it_armed_and_its_loss_disarms_after_the_timeout);
     QZ_RUN(hold_throttle_action_keeps_the_motors_on_link_loss);
     QZ_RUN(kill_stops_the_motors_the_same_tick);
     QZ_TEST_EXIT();

@@ -167,7 +167,7 @@ static void a_set_the_store_cannot_save_is_refused_and_said(void)
         QZ_CHECK(bench_said(&b, "not saved, the store failed"));
         QZ_CHECK(!b.out.params_changed);
     }
-    QZ_CHECK_NEAR(b.node.link_settings.failsafe_timeout_s, 0.5, 0.0);
+    QZ_CHECK_NEAR(b.node.link_settings.failsafe_timeout_s, 3.0, 0.0);
     store.save_fails = false; /* the disk has room again: the same set takes */
     gcs_param_set(&b, "FS_LINK_TIMEOUT", 2.0f);
     bench_tick(&b);
@@ -206,7 +206,7 @@ static void stored_values_load_and_bad_ones_are_reported(void)
     QZ_CHECK_NEAR(b.node.params.value[qz_params_find("ESC_MIN_DUTY1")], 5.2, 1e-6);
     QZ_CHECK_NEAR(b.node.vehicle.settings.esc.min_duty_pct[0], 5.2, 1e-6);
     QZ_CHECK_NEAR(b.node.params.value[qz_params_find("ESC_MAX_DUTY3")], 7.6, 1e-6);
-    QZ_CHECK_NEAR(b.node.link_settings.failsafe_timeout_s, 0.5, 0.0);
+    QZ_CHECK_NEAR(b.node.link_settings.failsafe_timeout_s, 3.0, 0.0);
     bench_tick(&b);
     QZ_CHECK(bench_said(&b, "Bad stored params: ESC_MAX_DUTY3,FS_LINK_TIMEOUT"));
 

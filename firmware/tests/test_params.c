@@ -47,7 +47,9 @@ static void defaults_are_the_papers_values(void)
     QZ_CHECK_NEAR(default_of("CAL_GYRO_M01"), 0.0, 0.0);
     QZ_CHECK_NEAR(default_of("CAL_GYRO_Z1"), 1.35, 1e-6);
     QZ_CHECK_NEAR(default_of("CAL_ACC_UNIT"), 1.0, 0.0);
-    QZ_CHECK_NEAR(default_of("FS_LINK_TIMEOUT"), 0.5, 0.0);
+    QZ_CHECK_NEAR(default_of("FS_LINK_TIMEOUT"), 3.0, 0.0); /* three missed 1 Hz ground heartbeats */
+    QZ_CHECK_NEAR(default_of("FS_CMD_TIMEOUT"), 0.5, 0.0);  /* the paper's fast stop on the speed command */
+    QZ_CHECK_NEAR(default_of("FS_CMD_ACTION"), 0.0, 0.0);
     QZ_CHECK_NEAR(default_of("FS_LINK_ACTION"), 0.0, 0.0);
     QZ_CHECK_NEAR(default_of("SR_HEARTBEAT"), 1.0, 0.0);
     /* Not the paper's 10 Hz: issue 7 makes the loop 1 kHz by default (10 is still in range). */
@@ -104,7 +106,8 @@ static void default_set_flies_exactly_as_the_default_vehicle(void)
         QZ_CHECK(memcmp(oa.esc.pulse_us, ob.esc.pulse_us, sizeof oa.esc.pulse_us) == 0);
         QZ_CHECK(oa.armed == ob.armed && oa.flags == ob.flags);
     }
-    QZ_CHECK_NEAR(link.failsafe_timeout_s, 0.5, 0.0);
+    QZ_CHECK_NEAR(link.failsafe_timeout_s, 3.0, 0.0);
+    QZ_CHECK_NEAR(link.command_timeout_s, 0.5, 0.0);
     QZ_CHECK(got.estimator == want.estimator && got.mixer.frame == want.mixer.frame);
     QZ_CHECK(got.gyro.adc_full_scale == 1023 && got.mixer.allow_collective_raise == false);
 }
@@ -423,7 +426,7 @@ static QzStatus link_check(const QzVehicleSettings *vs, const QzLinkSettings *ls
  * for settings made other than by qz_params_apply. */
 static void the_links_table_ranges_are_the_ones_it_checks(void)
 {
-    QZ_CHECK(table_ends_are_taken("link.", NULL, link_check) == 9);
+    QZ_CHECK(table_ends_are_taken("link.", NULL, link_check) == 10);
     QzLinkSettings s = qz_link_default_settings();
     QZ_CHECK(qz_link_check_settings(&s) == QZ_OK);
     s.rate_hz[QZ_STREAM_HEARTBEAT] = 0.0f; /* outside the table's range: refused too */

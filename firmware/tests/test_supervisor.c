@@ -122,6 +122,7 @@ static void each_failsafe_disarms_and_is_named(void)
         if (fs == QZ_FS_ESTIMATOR) f.estimate_finite = false;
         if (fs == QZ_FS_TILT) f.cos_tilt = cosf(1.2f); /* 69 deg > 60 */
         if (fs == QZ_FS_BATTERY) f.battery_v = 9.0f;
+        if (fs == QZ_FS_COMMAND) f.command_lost = true;
         /* persistence: 0.1 s for the gyro, 2 s for the battery, immediate for the rest */
         float hold_s = fs == QZ_FS_GYRO ? 0.1f : fs == QZ_FS_BATTERY ? 2.0f : 0.0f;
         int ticks_before = (int)(hold_s / f.dt_s) - 2;

@@ -119,7 +119,7 @@ def test_the_board_reports_heartbeat_attitude_and_status(flight):
 def test_parameters_read_set_and_a_refused_set_echoes_the_old_value(flight):
     old = flight.param_read("FS_LINK_TIMEOUT")
     assert old is not None, flight.log()
-    assert old.param_value == pytest.approx(0.5)  # docs/parameters.md: the link failsafe after 0.5 s
+    assert old.param_value == pytest.approx(3.0)  # docs/parameters.md: the ground-station failsafe after 3 s
     echo = flight.param_set("FS_LINK_TIMEOUT", 0.75)
     assert echo is not None and echo.param_value == pytest.approx(0.75)
     refused = flight.param_set("FS_LINK_TIMEOUT", 1e9)

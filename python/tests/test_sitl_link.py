@@ -80,30 +80,66 @@ def test_arm_throttle_moves_the_esc_pulses_then_disarm_stops_them(sitl):
     assert sitl.recv("SERVO_OUTPUT_RAW", condition=lambda m: m.servo1_raw == idle[0]) is not None
 
 
-def test_link_loss_disarms_within_the_failsafe_time(sitl):
-    sitl.heartbeat()
-    sitl.settle()  # GCS heartbeats first (arming needs the ground link), and a converged estimate
-    ack = sitl.command(MAV_CMD_COMPONENT_ARM_DISARM, 1)
-    assert ack is not None and ack.result == ACCEPTED
-    assert sitl.recv("HEARTBEAT", condition=lambda m: m.base_mode & ARMED) is not None
-    sitl.conn.mav.manual_control_send(sitl.conn.target_system, 0, 0, 300, 0, 0)
-    silent_since = time.monotonic()
-    texts, disarmed_after = [], None
-    while time.monotonic() - silent_since < 3.0 and disarmed_after is None:
-        m = sitl.conn.recv_match(type=["HEARTBEAT", "STATUSTEXT"], blocking=True, timeout=0.1)
+def _disarmed_after(sitl, since: float, limit_s: float, keep_heartbeat: bool):
+    """Seconds from `since` to the first disarmed HEARTBEAT, and the STATUSTEXTs seen; None if
+    still armed after limit_s. keep_heartbeat: the ground station's 1 Hz heartbeat goes on."""
+    texts, next_hb = [], since + 1.0
+    while time.monotonic() - since < limit_s:
+        if keep_heartbeat and time.monotonic() >= next_hb:
+            sitl.send_gcs_heartbeat()
+            next_hb += 1.0
+        m = sitl.conn.recv_match(type=["HEARTBEAT", "STATUSTEXT"], blocking=True, timeout=0.05)
         if m is not None and m.get_type() == "STATUSTEXT":
             texts.append(m.text)
         elif m is not None and not m.base_mode & ARMED:
-            disarmed_after = time.monotonic() - silent_since
-    assert disarmed_after is not None, "still armed 3 s after the ground went silent"
-    # the 0.5 s failsafe, plus up to one 1 Hz heartbeat period before it shows, plus slack
-    assert disarmed_after < 0.5 + 1.0 + 0.5
-    end = time.monotonic() + 0.5  # the heartbeat can come first within the failsafe's tick
-    while time.monotonic() < end and not any("link" in t.lower() for t in texts):
-        m = sitl.conn.recv_match(type="STATUSTEXT", blocking=True, timeout=0.1)
-        if m is not None:
-            texts.append(m.text)
-    assert any("link" in t.lower() for t in texts), texts
+            end = time.monotonic() + 0.5  # the failsafe's text can follow its heartbeat
+            while time.monotonic() < end:
+                t = sitl.conn.recv_match(type="STATUSTEXT", blocking=True, timeout=0.05)
+                if t is not None:
+                    texts.append(t.text)
+            return time.monotonic() - since - 0.5, texts
+    return None, texts
+
+
+def test_a_1_hz_ground_heartbeat_alone_keeps_it_armed(sitl):
+    """MAVProxy, MAVSDK and QGroundControl send their heartbeat at 1 Hz and no MANUAL_CONTROL: the
+    old 0.5 s link timeout disarmed every vehicle they armed within half a second."""
+    sitl.heartbeat()
+    sitl.settle()
+    ack = sitl.command(MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    assert ack is not None and ack.result == ACCEPTED
+    disarmed, texts = _disarmed_after(sitl, time.monotonic(), 4.0, keep_heartbeat=True)
+    assert disarmed is None, f"disarmed after {disarmed:.2f} s with a 1 Hz heartbeat: {texts}"
+
+
+def test_ground_station_loss_disarms_within_its_timeout(sitl):
+    sitl.heartbeat()
+    sitl.settle()
+    ack = sitl.command(MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    assert ack is not None and ack.result == ACCEPTED
+    disarmed, texts = _disarmed_after(sitl, time.monotonic(), 6.0, keep_heartbeat=False)
+    assert disarmed is not None, "still armed 6 s after the ground station went silent"
+    # FS_LINK_TIMEOUT (3 s) after the last heartbeat (sent up to 0.2 s before the silence began),
+    # plus up to one 1 Hz vehicle heartbeat before it shows, plus slack
+    assert 2.5 < disarmed < 3.0 + 1.0 + 0.5, disarmed
+    assert any("no ground link" in t for t in texts), texts
+
+
+def test_pilot_command_loss_disarms_within_half_a_second(sitl):
+    """The paper's speed command (MANUAL_CONTROL) keeps its fast stop: when the stream stops, the
+    vehicle disarms 0.5 s later, while the ground station's heartbeat goes on."""
+    sitl.heartbeat()
+    sitl.settle()
+    ack = sitl.command(MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    assert ack is not None and ack.result == ACCEPTED
+    for _ in range(10):  # a stream at 20 Hz
+        sitl.conn.mav.manual_control_send(sitl.conn.target_system, 0, 0, 300, 0, 0)
+        time.sleep(0.05)
+    disarmed, texts = _disarmed_after(sitl, time.monotonic(), 3.0, keep_heartbeat=True)
+    assert disarmed is not None, "still armed 3 s after MANUAL_CONTROL stopped"
+    # the 0.5 s timeout, plus up to one 1 Hz vehicle heartbeat before it shows, plus slack
+    assert disarmed < 0.5 + 1.0 + 0.5, disarmed
+    assert any("pilot commands lost" in t for t in texts), texts
 
 
 def test_signing_rejects_an_unsigned_arm_and_accepts_a_signed_one(tmp_path):

@@ -3,8 +3,9 @@
 MAVProxy is a third-party ground station; `make test` installs it into .venv (the Makefile's
 mavproxy stamp). It runs `--non-interactive` with its startup commands in `--cmd`, which it runs
 before it has heard the vehicle, so the arm is repeated (`repeat add 1 arm throttle`) until the
-link is up; heartbeats at 4 Hz (`set heartbeat 4`) keep inside the 0.5 s link-loss failsafe,
-which MAVProxy's default 1 Hz would trip. Its output lines are what it shows a user.
+link is up. Everything else is at MAVProxy's defaults, its 1 Hz heartbeat included, which the old
+0.5 s link failsafe tripped within half a second of every arm (users needed `set heartbeat 5`);
+the vehicle must now stay armed on it. Its output lines are what it shows a user.
 """
 
 import os
@@ -28,12 +29,12 @@ def test_mavproxy_reads_the_parameters_and_arms(tmp_path):
 
     port = free_udp_port()
     sitl = subprocess.Popen([*QUETZAL, "sitl", "--gcs", f"udp:127.0.0.1:{port}", "--params",
-                             str(tmp_path / "p.json"), "--quiet"], cwd=tmp_path, stdout=subprocess.PIPE,
+                             str(tmp_path / "p.json")], cwd=tmp_path, stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True)
     exe = str(MAVPROXY) if MAVPROXY.exists() else shutil.which("mavproxy.py")
     proxy = subprocess.Popen([sys.executable, exe, f"--master=udpin:127.0.0.1:{port}", "--non-interactive",
                               "--state-basedir", str(tmp_path), "--logfile", str(tmp_path / "mav.tlog"),
-                              "--cmd", "set heartbeat 4; repeat add 1 arm throttle"],
+                              "--cmd", "repeat add 1 arm throttle"],
                              cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, bufsize=1,
                              env={**os.environ, "PYTHONUNBUFFERED": "1"})
     seen, lines = set(), []
@@ -50,6 +51,8 @@ def test_mavproxy_reads_the_parameters_and_arms(tmp_path):
                 seen.add("params")
             if line.strip().startswith("ARMED"):
                 seen.add("armed")
+        if "armed" in seen:
+            time.sleep(4.0)  # armed on MAVProxy's 1 Hz heartbeat for longer than any failsafe time
     finally:
         for p in (proxy, sitl):
             p.terminate()
@@ -58,3 +61,6 @@ def test_mavproxy_reads_the_parameters_and_arms(tmp_path):
             except subprocess.TimeoutExpired:
                 p.kill()
     assert {"params", "armed"} <= seen, "MAVProxy said:\n" + "\n".join(lines[-40:])
+    vehicle = sitl.stdout.read()  # the vehicle's STATUSTEXTs, as the SITL echoes them
+    assert "Armed" in vehicle
+    assert "Failsafe" not in vehicle, vehicle[-2000:]

@@ -98,7 +98,8 @@ def test_a_flood_of_unsigned_unknown_parameter_sets_cannot_hide_the_failsafe(tmp
         vehicle = next(iter(s.conn.clients))
         spam = mavutil.mavlink.MAVLink(None, srcSystem=77, srcComponent=1)  # unsigned, another sender
         frame = spam.param_set_encode(1, 1, b"NO_SUCH_PARAM_XY", 1.0, mavutil.mavlink.MAV_PARAM_TYPE_REAL32).pack(spam)
-        texts, end = [], time.monotonic() + 2.5  # the signed ground is silent from here: a link loss
+        # The signed ground is silent from here: a ground-station loss after FS_LINK_TIMEOUT (3 s).
+        texts, end = [], time.monotonic() + 4.5
         while time.monotonic() < end:
             for _ in range(50):
                 flooder.sendto(frame, vehicle)
@@ -108,7 +109,7 @@ def test_a_flood_of_unsigned_unknown_parameter_sets_cannot_hide_the_failsafe(tmp
                 m = s.conn.recv_match(type="STATUSTEXT", blocking=False)
         assert any(t.startswith("Failsafe") for t in texts), texts[-5:]
         answers = sum("no parameter" in t for t in texts)
-        assert answers <= 5 + 2.5 / 0.2 + 2, answers  # the burst, then one per 200 ms
+        assert answers <= 5 + 4.5 / 0.2 + 2, answers  # the burst, then one per 200 ms
     finally:
         flooder.close()
         s.stop()

@@ -97,6 +97,9 @@ typedef struct {
     float throttle;
     uint64_t last_ground_us;      /* last heartbeat or MANUAL_CONTROL from the ground */
     bool has_ground;
+    uint64_t last_command_us;     /* last MANUAL_CONTROL (the pilot's command stream) */
+    bool has_command;
+    bool command_expected;        /* armed, and the stream was flowing at some point since arming */
     bool motor_test_request;      /* DO_MOTOR_TEST accepted: passed to the next vehicle tick, whose
                                      supervisor caps and times it (throttle 0 stops a running one) */
     int8_t motor_test_motor;      /* 0..3 */

@@ -55,11 +55,14 @@ typedef struct {
 
 /* Link and failsafe settings the parameters also carry (the node reads them). */
 typedef struct {
-    float failsafe_timeout_s;     /* link loss: no ground heartbeat/MANUAL_CONTROL for this long */
+    float failsafe_timeout_s;     /* ground station loss: no heartbeat or MANUAL_CONTROL for this long (a
+                                     few periods of the 1 Hz heartbeat every ground station sends) */
+    float command_timeout_s;      /* pilot command loss: MANUAL_CONTROL, flowing while armed, stopped for
+                                     this long (a joystick sends at 10 Hz or more, like RC) */
     float rate_hz[16];            /* telemetry rates by QzTelemetryStream (qz_link.h), Hz; 0: off */
 } QzLinkSettings;
 
-/* FS_LINK_TIMEOUT 0.5 s, FS_LINK_ACTION disarm, motor test at most 20 % for 5 s, HEARTBEAT 1 Hz,
+/* FS_LINK_TIMEOUT 3 s, FS_CMD_TIMEOUT 0.5 s, FS_LINK_ACTION and FS_CMD_ACTION disarm, motor test at most 20 % for 5 s, HEARTBEAT 1 Hz,
  * SYS_STATUS 1 Hz, ATTITUDE 10 Hz, the other streams 1-5 Hz (docs/parameters.md). */
 QzLinkSettings qz_link_default_settings(void);
 

@@ -34,7 +34,9 @@ typedef struct {
     uint8_t mode;                 /* QzFlightMode; an unknown or unavailable mode flies OPEN_LOOP */
     float stick[3];               /* roll, pitch, yaw sticks in [-1, 1] (STABILIZED, RATE) */
     bool kill;                    /* stop the motors now, from any state */
-    bool link_ok;                 /* the ground link is present (the node measures it) */
+    bool link_ok;                 /* the ground station is present (the node measures it) */
+    bool command_lost;            /* the pilot's command stream, flowing while armed, has stopped (the
+                                     node measures it; false where there is none, as in a scenario) */
     float battery_v;              /* pack voltage, V; not finite or <= 0: unknown */
     bool gyro_calibrated;         /* a gyro bias calibration was done (PREFLIGHT_CALIBRATION) */
     bool motor_test;              /* start a motor test this tick (disarmed only) ... */

@@ -47,7 +47,9 @@ typedef enum {
     QZ_FS_ESTIMATOR = 2,          /* the estimate is not finite */
     QZ_FS_TILT = 3,               /* tilt beyond fs_max_tilt_rad */
     QZ_FS_BATTERY = 4,            /* battery below fs_min_battery_v for battery_fault_s */
-    QZ_FS_COUNT = 5
+    QZ_FS_COMMAND = 5,            /* the pilot's command stream (MANUAL_CONTROL) stopped while flying
+                                     on it (the node measures it) */
+    QZ_FS_COUNT = 6
 } QzFailsafe;
 
 typedef enum {
@@ -84,7 +86,8 @@ typedef struct {
 /* What the vehicle tick and the link know about this tick. */
 typedef struct {
     float dt_s;                   /* time since the previous supervisor step, s (>= 0) */
-    bool link_ok;
+    bool link_ok;                 /* the ground station is there (heartbeats) */
+    bool command_lost;            /* the pilot's command stream, flowing while armed, has stopped */
     float throttle;               /* the collective command, [0, 1] */
     bool gyro_calibrated;
     bool gyro_fault;              /* this sample: NaN, saturated or stuck */

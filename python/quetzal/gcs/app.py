@@ -2,8 +2,9 @@
 
 The UI thread never waits on the radio: commands and parameter traffic run in worker threads
 and report back through ``call_from_thread``; telemetry lands in a :class:`VehicleState` that
-a 5 Hz timer draws. MANUAL_CONTROL goes out at 10 Hz whenever a vehicle is known, so the
-vehicle's link-loss failsafe (0.5 s by default) sees the ground even between 1 Hz heartbeats.
+a 5 Hz timer draws. MANUAL_CONTROL goes out at 10 Hz whenever a vehicle is known: it is the
+pilot's command stream, which the vehicle, once armed, stops on after 0.5 s of silence
+(FS_CMD_TIMEOUT), a faster stop than its 3 s ground-station failsafe (FS_LINK_TIMEOUT).
 """
 
 from __future__ import annotations

@@ -193,7 +193,7 @@ SUPERVISOR = table(
     nonneg("fs_min_battery_v", high=100.0),
     nonneg("gyro_fault_s", high=60.0),
     nonneg("battery_fault_s", high=600.0),
-    Key("action", (5,), 0, 2, integer=True),
+    Key("action", (6,), 0, 2, integer=True),
     fraction("motor_test_max_throttle"),
     nonneg("motor_test_max_s", high=600.0),
 )
