@@ -8,6 +8,10 @@
 * throughput: the SITL on its XBee-like pseudo-terminal at 57600 baud (8N1: 5760 bytes/s), a
   pymavlink reader on the terminal, the default telemetry rates and then every stream at its
   50 Hz maximum; bytes/s and messages/s received next to the link's capacity.
+* failsafes: the firmware in the SITL engine, stepped tick by tick in simulated time (no wall
+  clock, so the figures are exact), armed by pymavlink-encoded frames: the time from the last
+  MANUAL_CONTROL of a stream to the first tick with every ESC at the stop pulse (FS_CMD_TIMEOUT),
+  and from the last ground heartbeat to it when no stream was sent (FS_LINK_TIMEOUT).
 Timings are for reading, never asserted.
 """
 
@@ -51,9 +55,18 @@ class Throughput:
 
 
 @dataclass(frozen=True)
+class Failsafe:
+    case: str                     # "pilot commands lost" or "no ground link"
+    firmware_rate_hz: float
+    timeout_s: float              # the parameter in force
+    to_stop_s: float              # last frame -> first tick with every ESC at the stop pulse
+
+
+@dataclass(frozen=True)
 class LinkBench:
     latency: tuple
     throughput: tuple
+    failsafes: tuple = ()
 
 
 class _Watch:
@@ -158,13 +171,54 @@ def throughput(config: str, params: dict, seconds: float = 4.0) -> Throughput:
                       total[0] / seconds / capacity, {k: v / seconds for k, v in sorted(counts.items())})
 
 
+def failsafe(rate_hz: float, stream: bool) -> Failsafe:
+    """Arms on a 1 Hz ground heartbeat (and, with stream, a 20 Hz MANUAL_CONTROL stream for 0.5 s),
+    then stops the stream (the heartbeat goes on) or everything; the simulated time to the stop."""
+    from pymavlink.dialects.v20 import common
+
+    mav = common.MAVLink(None, srcSystem=255, srcComponent=190)
+    hb = lambda: mav.heartbeat_encode(common.MAV_TYPE_GCS, common.MAV_AUTOPILOT_INVALID, 0, 0, 0).pack(mav)  # noqa: E731
+    with tempfile.TemporaryDirectory() as tmp:
+        e = _engine(Path(tmp), {"IMU_RATE": rate_hz})
+        dt = e.dt_s
+        t = 0.0
+        while t < 1.5:  # linked and still: the arming checks can pass
+            e.advance(t, [hb()])
+            t += 0.1
+        stop = e.state()["esc_pulse_us"]  # disarmed: the stop pulse
+        last = e.time_s  # rx goes to the first tick an advance runs: the frame's tick time
+        e.advance(t, [hb(), mav.command_long_encode(1, 1, 400, 0, 1, 0, 0, 0, 0, 0, 0).pack(mav)])
+        if stream:
+            for _ in range(10):
+                t += 0.05
+                last = e.time_s
+                e.advance(t, [mav.manual_control_encode(1, 0, 0, 300, 0, 0).pack(mav)])
+        if not e.state()["armed"]:
+            raise RuntimeError(f"bench link: the vehicle did not arm at {rate_hz:g} Hz")
+        next_hb = t + 1.0
+        while e.state()["armed"] or e.state()["esc_pulse_us"] != stop:
+            t += dt
+            rx = []
+            if stream and t >= next_hb:  # the ground station stays; only the stream stopped
+                rx, next_hb = [hb()], next_hb + 1.0
+            e.advance(t, rx)
+            if t - last > 30.0:
+                raise RuntimeError("bench link: no failsafe 30 s after the ground went quiet")
+        name = "FS_CMD_TIMEOUT" if stream else "FS_LINK_TIMEOUT"
+        timeout = e.params.table[[x.name for x in e.params.table].index(name)].default
+        # the stop is applied in the tick at e.time_s - dt (advance runs ticks up to t)
+        return Failsafe("pilot commands lost" if stream else "no ground link", rate_hz, timeout,
+                        e.time_s - dt - last)
+
+
 def run(rates=(10.0, 1000.0), steps: int = 20) -> LinkBench:
     lat = tuple(latency(r, steps) for r in rates)
     full = {name: 50.0 for name in STREAMS}
     full["IMU_RATE"] = 1000.0
     thr = (throughput("default rates, 10 Hz firmware", {}),
            throughput("every stream at 50 Hz, 1 kHz firmware", full))
-    return LinkBench(lat, thr)
+    fs = tuple(failsafe(r, stream) for stream in (True, False) for r in rates)
+    return LinkBench(lat, thr, fs)
 
 
 def format_result(result: LinkBench, text_table) -> str:
@@ -178,4 +232,10 @@ def format_result(result: LinkBench, text_table) -> str:
                         f"{100 * x.utilisation:.0f} %"] for x in result.throughput])]
     for x in result.throughput:
         out.append(f"  {x.config}: " + ", ".join(f"{k} {v:.1f}/s" for k, v in x.per_message_hz.items()))
+    if result.failsafes:
+        out += ["", "link failsafes, in the firmware's own time: the last frame -> every ESC at the stop pulse "
+                "(target: the timeout + one tick)",
+                text_table(["failsafe", "firmware rate", "timeout s", "to stop s", "target s"],
+                           [[x.case, f"{x.firmware_rate_hz:g} Hz", f"{x.timeout_s:g}", f"{x.to_stop_s:.3f}",
+                             f"{x.timeout_s + 1.0 / x.firmware_rate_hz:.3f}"] for x in result.failsafes])]
     return "\n".join(out)
