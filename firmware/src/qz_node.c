@@ -219,9 +219,12 @@ QzStatus qz_node_step(QzNode *node, const QzNodeInputs *in, QzNodeOutputs *out)
     out->link_ok = vin.link_ok;
     out->failsafe = out->vehicle.decision.supervisor.failsafe >= 0;
     out->params_changed = l->params_changed;
+    /* Armed: the mode flown (OPEN_LOOP when the one asked for cannot fly). Disarmed: the mode chosen,
+     * so a ground station can confirm a mode set before arming. */
     out->custom_mode = node->calibrate_gyro_pending ? QZ_MODE_CALIBRATING
                        : out->vehicle.decision.supervisor.state == QZ_SUP_MOTOR_TEST ? QZ_MODE_MOTOR_TEST
-                                                         : (uint32_t)out->vehicle.control.mode;
+                       : out->vehicle.armed ? (uint32_t)out->vehicle.control.mode
+                                            : (uint32_t)node->flight_mode;
     QzTx tx = {in->tx, in->tx_capacity, 0u};
     qz_node_transmit(node, in, out, &tx);
     out->tx_len = tx.len;

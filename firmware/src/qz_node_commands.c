@@ -234,17 +234,31 @@ static void message_interval(QzNode *n, const QzCommand *c)
 
 /* DO_SET_MODE: param1 carries MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, param2 the QzFlightMode. The mode
  * is accepted at any time (it applies when armed); an unknown one is denied and changes nothing. */
+/* DO_SET_MODE: param1 the base mode flags, param2 our custom mode, param3 a sub-mode, which we
+ * have none of. PX4's clients put its sub-mode there (MAVSDK's hold() is main 4 AUTO, sub 3
+ * LOITER; return_to_launch() main 4, sub 5), and main 4 is also our RATE: without the check a
+ * "hold" was ACCEPTED and flew acro. Anything but one of ours with sub-mode 0 is refused, named. */
 static void set_mode(QzNode *n, const QzCommand *c)
 {
     const float mode = c->param[1];
     const bool custom = ((uint32_t)c->param[0] & MAV_MODE_FLAG_CUSTOM_MODE_ENABLED) != 0u;
-    if (custom && (mode == (float)QZ_FLIGHT_OPEN_LOOP || mode == (float)QZ_FLIGHT_STABILIZED ||
-                   mode == (float)QZ_FLIGHT_RATE)) {
+    if (custom && c->param[2] == 0.0f &&
+        (mode == (float)QZ_FLIGHT_OPEN_LOOP || mode == (float)QZ_FLIGHT_STABILIZED || mode == (float)QZ_FLIGHT_RATE)) {
         n->flight_mode = (uint8_t)mode;
         ack(n, c, MAV_RESULT_ACCEPTED);
         return;
     }
-    say(n, MAV_SEVERITY_WARNING, "Mode refused: unknown custom mode");
+    QzText t;
+    qz_text_init(&t);
+    qz_text_str(&t, "Mode refused: ");
+    qz_text_str(&t, custom ? "custom " : "base mode only ");
+    qz_text_fixed(&t, mode, 0);
+    if (c->param[2] != 0.0f) {
+        qz_text_str(&t, " sub ");
+        qz_text_fixed(&t, c->param[2], 0);
+    }
+    qz_text_str(&t, " (ours: 0, 3, 4)"); /* within STATUSTEXT's 50 characters */
+    say(n, MAV_SEVERITY_WARNING, t.s);
     ack(n, c, MAV_RESULT_DENIED);
 }
 

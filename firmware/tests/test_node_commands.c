@@ -257,8 +257,32 @@ static void level_calibration_is_refused_armed_in_a_motor_test_or_mixed(void)
     QZ_CHECK(b.node.params.value[qz_params_find("CAL_LEVEL_ROLL")] == 0.0f);
 }
 
+/* PX4's clients send DO_SET_MODE with PX4's main and sub-mode (MAVSDK's hold() is main 4, sub 3;
+ * return_to_launch() main 4, sub 5), and main 4 is our RATE: they were ACCEPTED and flew acro. */
+static void foreign_modes_are_refused_by_name_and_a_chosen_mode_shows_before_arming(void)
+{
+    bench_init(&b);
+    const float custom = (float)MAV_MODE_FLAG_CUSTOM_MODE_ENABLED;
+    const float refused[][3] = {{custom, 4, 3}, {custom, 4, 5}, {custom, 3, 1}, {custom, 7, 0}, {custom, 5, 0},
+                                {0, 3, 0}};
+    for (size_t i = 0; i < sizeof refused / sizeof refused[0]; i++) {
+        gcs_heartbeat(&b);
+        gcs_command(&b, MAV_CMD_DO_SET_MODE, refused[i][0], refused[i][1], refused[i][2], 0, 0, 0, 0);
+        bench_tick(&b);
+        QZ_CHECK(bench_ack(&b, MAV_CMD_DO_SET_MODE) == MAV_RESULT_DENIED);
+        QZ_CHECK(bench_said(&b, "Mode refused"));
+        QZ_CHECK(b.node.flight_mode == QZ_FLIGHT_OPEN_LOOP && b.out.custom_mode == QZ_MODE_OPEN_LOOP);
+    }
+    gcs_command(&b, MAV_CMD_DO_SET_MODE, custom, (float)QZ_FLIGHT_STABILIZED, 0, 0, 0, 0, 0);
+    bench_tick(&b);
+    QZ_CHECK(bench_ack(&b, MAV_CMD_DO_SET_MODE) == MAV_RESULT_ACCEPTED);
+    /* Disarmed, HEARTBEAT's custom_mode is the mode chosen (it used to stay 0 until armed). */
+    QZ_CHECK(!b.out.vehicle.armed && b.out.custom_mode == QZ_FLIGHT_STABILIZED);
+}
+
 int main(void)
 {
+    QZ_RUN(foreign_modes_are_refused_by_name_and_a_chosen_mode_shows_before_arming);
     QZ_RUN(motor_test_drives_one_motor_capped_and_timed);
     QZ_RUN(motor_test_is_refused_when_armed_or_malformed);
     QZ_RUN(gyro_calibration_at_rest_makes_the_rest_rate_zero);
