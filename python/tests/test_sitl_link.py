@@ -158,3 +158,19 @@ def test_signing_rejects_an_unsigned_arm_and_accepts_a_signed_one(tmp_path):
         assert ack is not None and ack.result == ACCEPTED
     finally:
         s.stop()
+
+
+def test_a_px4_hold_is_refused_and_a_chosen_mode_shows_before_arming(sitl):
+    """MAVSDK's hold() sends DO_SET_MODE with PX4's main mode 4 (AUTO) and sub-mode 3 (LOITER); 4 is
+    also our RATE, and it used to be ACCEPTED and fly acro. HEARTBEAT's custom_mode stayed 0 while
+    disarmed, so a mode chosen before arming could not be confirmed."""
+    custom = mavutil.mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+    sitl.heartbeat()
+    hold = sitl.command(mavutil.mavlink.MAV_CMD_DO_SET_MODE, custom, 4, 3)
+    assert hold is not None and hold.result == mavutil.mavlink.MAV_RESULT_DENIED
+    said = sitl.conn.messages.get("STATUSTEXT")  # the vehicle's own text goes out before the ACK
+    assert said is not None and "Mode refused" in said.text and "sub 3" in said.text, said
+    ok = sitl.command(mavutil.mavlink.MAV_CMD_DO_SET_MODE, custom, 3, 0)
+    assert ok is not None and ok.result == ACCEPTED
+    hb = sitl.recv("HEARTBEAT", condition=lambda m: m.custom_mode == 3)
+    assert hb is not None and not hb.base_mode & ARMED
