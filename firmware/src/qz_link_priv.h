@@ -44,7 +44,10 @@ typedef enum {
     QZ_REPLY_PARAM_VALUE = 2,     /* PARAM_VALUE: c table index */
     QZ_REPLY_MESSAGE = 3,         /* a message by id (REQUEST_MESSAGE): c message id */
     QZ_REPLY_MISSION_COUNT = 4,   /* MISSION_COUNT 0: a mission type */
-    QZ_REPLY_FTP_NAK = 5          /* FILE_TRANSFER_PROTOCOL NAK: c seq, a error, b session, d opcode */
+    QZ_REPLY_FTP_NAK = 5,         /* FILE_TRANSFER_PROTOCOL NAK: c seq, a error, b session, d opcode */
+    QZ_REPLY_MISSION_ACK = 6,     /* MISSION_ACK: a mission type, b MAV_MISSION_RESULT */
+    QZ_REPLY_PING = 7,            /* PING answer: t1 its time_usec, t2 its seq */
+    QZ_REPLY_TIMESYNC = 8         /* TIMESYNC answer: t1 our time (ns since boot), t2 its ts1 */
 } QzReplyKind;
 
 typedef struct {
@@ -52,6 +55,7 @@ typedef struct {
     uint8_t target_system, target_component;
     uint8_t a, b, d;
     uint16_t c;
+    int64_t t1, t2;
 } QzReply;
 
 typedef struct {

@@ -201,7 +201,7 @@ static void request_message(QzNode *n, const QzCommand *c, float id)
         return;
     }
     ack(n, c, MAV_RESULT_ACCEPTED);
-    QzReply r = {QZ_REPLY_MESSAGE, c->source_system, c->source_component, 0u, 0u, 0u, (uint16_t)msgid};
+    QzReply r = {QZ_REPLY_MESSAGE, c->source_system, c->source_component, 0u, 0u, 0u, (uint16_t)msgid, 0, 0};
     qz_link_reply(qz_node_link(n), &r);
 }
 

@@ -11,7 +11,7 @@ bool qz_node_for_us(const QzNode *n, uint8_t target_system, uint8_t target_compo
 void qz_node_ack(QzNode *n, uint16_t command, uint8_t result, uint8_t progress, uint8_t system,
                  uint8_t component)
 {
-    QzReply r = {QZ_REPLY_ACK, system, component, result, progress, 0u, command};
+    QzReply r = {QZ_REPLY_ACK, system, component, result, progress, 0u, command, 0, 0};
     qz_link_reply(qz_node_link(n), &r);
 }
 

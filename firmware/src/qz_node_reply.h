@@ -20,7 +20,7 @@ static inline QzLinkState *qz_node_link(QzNode *node) { return qz_link_state(&no
 /* The sender of a message, as the target of its reply. */
 static inline QzReply qz_reply_to(const mavlink_message_t *msg, uint8_t kind)
 {
-    QzReply r = {kind, msg->sysid, msg->compid, 0, 0, 0, 0};
+    QzReply r = {kind, msg->sysid, msg->compid, 0, 0, 0, 0, 0, 0};
     return r;
 }
 

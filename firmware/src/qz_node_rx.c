@@ -114,6 +114,73 @@ static void ftp(QzNode *n, const mavlink_message_t *msg)
     qz_link_reply(qz_node_link(n), &r);
 }
 
+/* The mission protocol, honestly: no mission is kept, so an upload is refused (UNSUPPORTED), a
+ * clear of the empty mission succeeds, and no item can be asked for (the count is 0). */
+static void mission_ack(QzNode *n, const mavlink_message_t *msg, uint8_t ts, uint8_t tc, uint8_t type,
+                        uint8_t result)
+{
+    if (!qz_node_for_us(n, ts, tc)) {
+        return;
+    }
+    QzReply r = qz_reply_to(msg, QZ_REPLY_MISSION_ACK);
+    r.a = type;
+    r.b = result;
+    qz_link_reply(qz_node_link(n), &r);
+}
+
+static void mission(QzNode *n, const mavlink_message_t *msg)
+{
+    switch (msg->msgid) {
+    case MAVLINK_MSG_ID_MISSION_COUNT: {
+        mavlink_mission_count_t m;
+        mavlink_msg_mission_count_decode(msg, &m);
+        mission_ack(n, msg, m.target_system, m.target_component, m.mission_type, MAV_MISSION_UNSUPPORTED);
+        break;
+    }
+    case MAVLINK_MSG_ID_MISSION_CLEAR_ALL: {
+        mavlink_mission_clear_all_t m;
+        mavlink_msg_mission_clear_all_decode(msg, &m);
+        mission_ack(n, msg, m.target_system, m.target_component, m.mission_type, MAV_MISSION_ACCEPTED);
+        break;
+    }
+    case MAVLINK_MSG_ID_MISSION_REQUEST_INT: {
+        mavlink_mission_request_int_t m;
+        mavlink_msg_mission_request_int_decode(msg, &m);
+        mission_ack(n, msg, m.target_system, m.target_component, m.mission_type, MAV_MISSION_INVALID_SEQUENCE);
+        break;
+    }
+    default: break;
+    }
+}
+
+/* PING (a request has target 0) and TIMESYNC (a request has tc1 0): answered at once, so a ground
+ * station can measure the link's round trip and align its clock (and its logs) with ours. */
+static void ping(QzNode *n, const mavlink_message_t *msg)
+{
+    mavlink_ping_t m;
+    mavlink_msg_ping_decode(msg, &m);
+    if (m.target_system != 0u) {
+        return; /* an answer to someone's request, not a request */
+    }
+    QzReply r = qz_reply_to(msg, QZ_REPLY_PING);
+    r.t1 = (int64_t)m.time_usec;
+    r.t2 = (int64_t)m.seq;
+    qz_link_reply(qz_node_link(n), &r);
+}
+
+static void timesync(QzNode *n, const mavlink_message_t *msg, uint64_t time_us)
+{
+    mavlink_timesync_t m;
+    mavlink_msg_timesync_decode(msg, &m);
+    if (m.tc1 != 0) {
+        return;
+    }
+    QzReply r = qz_reply_to(msg, QZ_REPLY_TIMESYNC);
+    r.t1 = (int64_t)((time_us - n->boot_us) * 1000u);
+    r.t2 = m.ts1;
+    qz_link_reply(qz_node_link(n), &r);
+}
+
 void qz_node_handle(QzNode *n, const mavlink_message_t *msg, bool auth, uint64_t time_us)
 {
     if (msg->sysid == qz_link_cstate(&n->link)->system_id) {
@@ -147,6 +214,17 @@ void qz_node_handle(QzNode *n, const mavlink_message_t *msg, bool auth, uint64_t
         break;
     case MAVLINK_MSG_ID_FILE_TRANSFER_PROTOCOL:
         ftp(n, msg);
+        break;
+    case MAVLINK_MSG_ID_MISSION_COUNT:
+    case MAVLINK_MSG_ID_MISSION_CLEAR_ALL:
+    case MAVLINK_MSG_ID_MISSION_REQUEST_INT:
+        mission(n, msg);
+        break;
+    case MAVLINK_MSG_ID_PING:
+        ping(n, msg);
+        break;
+    case MAVLINK_MSG_ID_TIMESYNC:
+        timesync(n, msg, time_us);
         break;
     default:
         break;

@@ -147,8 +147,11 @@ static void autopilot_version(QzTxContext *c)
 {
     const uint8_t none[8] = {0};
     const uint8_t uid2[MAVLINK_MSG_AUTOPILOT_VERSION_FIELD_UID2_LEN] = {0};
+    /* MISSION_INT: the mission protocol's INT messages are what it answers (MISSION_REQUEST_INT,
+     * and an upload refused with MAV_MISSION_UNSUPPORTED: it keeps no mission); MAVSDK refused even
+     * to ask without it. */
     uint64_t caps = MAV_PROTOCOL_CAPABILITY_MAVLINK2 | MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST |
-                    MAV_PROTOCOL_CAPABILITY_COMMAND_INT;
+                    MAV_PROTOCOL_CAPABILITY_COMMAND_INT | MAV_PROTOCOL_CAPABILITY_MISSION_INT;
     uint32_t version = (0u << 24) | (1u << 16) | (0u << 8) | FIRMWARE_VERSION_TYPE_DEV; /* 0.1.0 */
     mavlink_msg_autopilot_version_pack_status(c->l->system_id, QZ_COMPONENT_ID, &c->l->tx_status,
                                               &c->l->tx_msg, caps, version, 0u, 0u, 0u, none, none, none, 0u,

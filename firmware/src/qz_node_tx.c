@@ -66,6 +66,26 @@ static bool reply(QzTxContext *c, const QzReply *r)
         mavlink_msg_file_transfer_protocol_pack_status(l->system_id, QZ_COMPONENT_ID, &l->tx_status, &l->tx_msg,
                                                        0u, r->target_system, r->target_component, payload);
         break;
+    case QZ_REPLY_MISSION_ACK:
+        if (!qz_link_room(l, c->tx, MAVLINK_MSG_ID_MISSION_ACK_LEN)) {
+            return false;
+        }
+        mavlink_msg_mission_ack_pack_status(l->system_id, QZ_COMPONENT_ID, &l->tx_status, &l->tx_msg,
+                                            r->target_system, r->target_component, r->b, r->a);
+        break;
+    case QZ_REPLY_PING:
+        if (!qz_link_room(l, c->tx, MAVLINK_MSG_ID_PING_LEN)) {
+            return false;
+        }
+        mavlink_msg_ping_pack_status(l->system_id, QZ_COMPONENT_ID, &l->tx_status, &l->tx_msg, (uint64_t)r->t1,
+                                     (uint32_t)r->t2, r->target_system, r->target_component);
+        break;
+    case QZ_REPLY_TIMESYNC:
+        if (!qz_link_room(l, c->tx, MAVLINK_MSG_ID_TIMESYNC_LEN)) {
+            return false;
+        }
+        mavlink_msg_timesync_pack_status(l->system_id, QZ_COMPONENT_ID, &l->tx_status, &l->tx_msg, r->t1, r->t2);
+        break;
     default: return true;
     }
     qz_link_emit(l, c->tx);

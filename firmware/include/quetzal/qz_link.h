@@ -22,7 +22,7 @@
 #define QZ_LINK_FRAME_IDLE_US 50000u
 
 /* 8-byte words of private link state (src/qz_link_priv.h asserts that it fits). */
-#define QZ_LINK_STORAGE_WORDS 352
+#define QZ_LINK_STORAGE_WORDS 416
 
 typedef struct {
     uint64_t storage[QZ_LINK_STORAGE_WORDS];
