@@ -89,7 +89,6 @@ typedef struct {
 
 typedef struct {
     QzParams params;              /* the parameter set; vehicle settings are derived from it */
-    QzLink link;
     QzVehicle vehicle;
     QzParamStore store;           /* the port's persistence; zeroed: parameters are not persisted */
     /* ground commands as they stand after the last tick */
@@ -119,6 +118,9 @@ typedef struct {
     bool arm_ack_pending;         /* an accepted arm request: ACKed after qz_step tried it */
     uint8_t arm_ack_system, arm_ack_component;
     uint32_t last_flags;          /* QzVehicleFlags of the previous tick (arming checks) */
+    /* The link's kilobytes last: ahead of the node's own fields they would put those beyond the
+     * Cortex-M4's 12-bit load offsets from the node, an extra instruction at each access. */
+    QzLink link;
 } QzNode;
 
 /*

@@ -158,8 +158,10 @@ __attribute__((noinline)) static double fly_window(const Ground *g, uint64_t *t,
 static double worst_tick(const Ground *g, uint64_t *t, uint32_t *messages, size_t *bytes)
 {
     QzNodeOutputs no;
-    while (*t % 1000u != 1u) {
-        QzNodeInputs ni = inputs((*t)++, NULL);
+    while (*t % 1000u != 1u) { /* the ground keeps its stream (a silence would be a failsafe) */
+        const uint64_t ms = *t / tpm;
+        const Frame *rx = *t % tpm != 0u ? NULL : ms % 1000u == 500u ? &g->hb : ms % 20u == MC_PHASE ? &g->stick : NULL;
+        QzNodeInputs ni = inputs((*t)++, rx);
         qz_node_step(&node, &ni, &no);
     }
     QzNodeInputs ni = inputs((*t)++, &g->stick);
