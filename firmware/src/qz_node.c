@@ -31,6 +31,7 @@ QzStatus qz_node_init(QzNode *node, const QzParamStore *store, uint8_t system_id
     node->params = params;
     node->link_settings = ls;
     node->motor_test_motor = -1;
+    node->arm_blocker_said = -2;
     if (store != NULL) {
         node->store = *store;
     }

@@ -40,6 +40,19 @@ void qz_node_after_step(QzNode *n, uint64_t time_us, QzVehicleOutputs *vo)
             qz_node_calibration_tick(n, time_us, vo);
         }
     }
+    /* Disarmed, the pre-arm state is said when it changes: which check an arm would fail now, or
+     * that it would be granted (ground stations show SYS_STATUS's PREARM_CHECK bit; this says why). */
+    const int8_t blocker = vo->decision.arm_blocker;
+    if (!vo->armed && blocker != n->arm_blocker_said) {
+        QzText t;
+        qz_text_init(&t);
+        qz_text_str(&t, blocker < 0 ? "Prearm: ready to arm" : "Prearm: ");
+        if (blocker >= 0) {
+            qz_text_str(&t, qz_arm_check_name(blocker));
+        }
+        qz_link_text(qz_node_link(n), blocker < 0 ? MAV_SEVERITY_INFO : MAV_SEVERITY_NOTICE, t.s);
+        n->arm_blocker_said = blocker;
+    }
     if (n->arm_ack_pending) {
         n->arm_ack_pending = false;
         qz_node_ack(n, MAV_CMD_COMPONENT_ARM_DISARM, vo->armed ? MAV_RESULT_ACCEPTED : MAV_RESULT_DENIED,

@@ -55,9 +55,12 @@ static void heartbeat(QzTxContext *c)
 static void sys_status(QzTxContext *c)
 {
     const QzVehicleOutputs *vo = &c->out->vehicle;
+    /* PREARM_CHECK healthy exactly when the supervisor would grant an arm now (always when armed):
+     * what MAVSDK's is_armable and QGroundControl's ready indicator read. */
     uint32_t present = MAV_SYS_STATUS_SENSOR_3D_GYRO | MAV_SYS_STATUS_SENSOR_3D_ACCEL |
-                       MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS | MAV_SYS_STATUS_AHRS;
+                       MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS | MAV_SYS_STATUS_AHRS | MAV_SYS_STATUS_PREARM_CHECK;
     uint32_t health = MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS;
+    health |= vo->decision.arm_blocker < 0 ? (uint32_t)MAV_SYS_STATUS_PREARM_CHECK : 0u;
     health |= vo->imu.gyro.saturated == 0u ? MAV_SYS_STATUS_SENSOR_3D_GYRO : 0u;
     health |= vo->imu.acc.saturated == 0u ? MAV_SYS_STATUS_SENSOR_3D_ACCEL : 0u;
     health |= vo->estimate.converged ? MAV_SYS_STATUS_AHRS : 0u;

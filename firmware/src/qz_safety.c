@@ -76,6 +76,8 @@ void qz_safety_update(QzSafety *s, const QzVehicleSettings *vs, const QzVehicleI
 
     qz_supervisor_step(&s->supervisor, &f, &r, &out->supervisor);
     out->armed = out->supervisor.state == QZ_SUP_ARMED;
+    /* Disarmed only (a flying tick pays nothing): what an arm request would meet now. */
+    out->arm_blocker = out->armed ? (int8_t)-1 : (int8_t)qz_supervisor_arm_blocker(&s->supervisor, &f);
     if (out->supervisor.events & QZ_SUP_EVENT_ARM_REFUSED) {
         out->flags |= QZ_VEHICLE_ARM_REFUSED;
     }

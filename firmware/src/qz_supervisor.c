@@ -176,15 +176,24 @@ static void disarm(QzSupervisor *sup, QzSupervisorOutputs *out)
     sup->motor_test_motor = -1;
 }
 
-static void try_arm(QzSupervisor *sup, const QzSupervisorFacts *f, QzSupervisorOutputs *out)
+int qz_supervisor_arm_blocker(const QzSupervisor *sup, const QzSupervisorFacts *f)
 {
     for (int i = 0; i < QZ_CHECK_COUNT; i++) {
         const ArmRule *r = &ARM_RULES[i];
         if ((sup->settings.arm_checks & (1u << r->id)) != 0u && !r->pass(sup, f)) {
-            out->events |= QZ_SUP_EVENT_ARM_REFUSED;
-            out->refused_check = (int8_t)r->id;
-            return;
+            return (int)r->id;
         }
+    }
+    return -1;
+}
+
+static void try_arm(QzSupervisor *sup, const QzSupervisorFacts *f, QzSupervisorOutputs *out)
+{
+    int blocker = qz_supervisor_arm_blocker(sup, f);
+    if (blocker >= 0) {
+        out->events |= QZ_SUP_EVENT_ARM_REFUSED;
+        out->refused_check = (int8_t)blocker;
+        return;
     }
     sup->state = QZ_SUP_ARMED;
     sup->failsafes_active = 0u;

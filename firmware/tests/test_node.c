@@ -246,8 +246,53 @@ static void kill_stops_the_motors_the_same_tick(void)
     }
 }
 
+/* SYS_STATUS's PREARM_CHECK is healthy exactly when an arm would be granted now (MAVSDK's
+ * is_armable, QGroundControl's ready indicator), and a STATUSTEXT names the check that blocks it
+ * whenever that changes. Both stayed silent before: MAVSDK's is_armable was always false. */
+static bool prearm_healthy(const Bench *bench, bool *seen)
+{
+    const mavlink_message_t *m = bench_find(bench, MAVLINK_MSG_ID_SYS_STATUS, 0);
+    if (m == NULL) {
+        return false;
+    }
+    mavlink_sys_status_t st;
+    mavlink_msg_sys_status_decode(m, &st);
+    *seen = true;
+    QZ_CHECK((st.onboard_control_sensors_present & MAV_SYS_STATUS_PREARM_CHECK) != 0u);
+    return (st.onboard_control_sensors_health & MAV_SYS_STATUS_PREARM_CHECK) != 0u;
+}
+
+static void the_prearm_bit_and_text_say_whether_an_arm_would_be_granted(void)
+{
+    bench_init(&b);
+    bool seen = false, healthy = prearm_healthy(&b, &seen);
+    int named = 0;
+    for (int k = 0; k < 20; k++) { /* 2 s, no ground station: the link check blocks it */
+        bench_tick(&b);
+        healthy = prearm_healthy(&b, &seen) || healthy;
+        named += bench_said(&b, "Prearm: no GCS heartbeat");
+    }
+    QZ_CHECK(seen && !healthy && named == 1);
+    bench_settle(&b); /* linked, converged, the bias found at rest */
+    gcs_heartbeat(&b);
+    bench_tick(&b);
+    healthy = false;
+    for (int k = 0; k < 12 && !healthy; k++) {
+        gcs_heartbeat(&b);
+        bench_tick(&b);
+        healthy = prearm_healthy(&b, &seen);
+    }
+    QZ_CHECK(healthy);
+    gcs_heartbeat(&b);
+    gcs_manual(&b, 0);
+    gcs_command(&b, MAV_CMD_COMPONENT_ARM_DISARM, 1, 0, 0, 0, 0, 0, 0);
+    bench_tick(&b);
+    QZ_CHECK(b.out.vehicle.armed); /* healthy meant it: the arm is granted */
+}
+
 int main(void)
 {
+    QZ_RUN(the_prearm_bit_and_text_say_whether_an_arm_would_be_granted);
     QZ_RUN(heartbeat_at_1_hz_says_type_autopilot_and_armed_bit);
     QZ_RUN(telemetry_rates_follow_tick_time_not_tick_count);
     QZ_RUN(attitude_and_imu_telemetry_describe_a_level_vehicle);

@@ -68,8 +68,9 @@ static void at_1_khz_no_two_telemetry_streams_share_a_tick(void)
     int most = 0, total = 0;
     for (int k = 0; k < 2000; k++) {
         bench_tick(&b);
-        most = b.n_frames > most ? b.n_frames : most;
-        total += b.n_frames;
+        int streams = b.n_frames - bench_count(&b, MAVLINK_MSG_ID_STATUSTEXT); /* events are no stream */
+        most = streams > most ? streams : most;
+        total += streams;
     }
     QZ_CHECK(most == 1);
     QZ_CHECK(total >= 60); /* 2 s of the default rates: ~30 messages a second */

@@ -54,3 +54,13 @@ def test_home_position_is_refused_at_once_and_mission_int_is_a_capability(sitl):
     assert ack is not None and ack.result == ml.MAV_RESULT_ACCEPTED
     version = sitl.recv("AUTOPILOT_VERSION")
     assert version is not None and version.capabilities & ml.MAV_PROTOCOL_CAPABILITY_MISSION_INT
+
+
+def test_the_prearm_bit_turns_healthy_when_the_vehicle_would_arm(sitl):
+    """MAVSDK's is_armable reads SYS_STATUS's PREARM_CHECK health bit; it stayed False even when
+    every arming check passed. It is set exactly when an arm would be granted, and said in words."""
+    prearm = ml.MAV_SYS_STATUS_PREARM_CHECK
+    status = sitl.recv("SYS_STATUS", condition=lambda m: m.onboard_control_sensors_health & prearm, timeout=8.0)
+    assert status is not None and status.onboard_control_sensors_present & prearm
+    ack = sitl.command(ml.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    assert ack is not None and ack.result == ml.MAV_RESULT_ACCEPTED  # the bit meant it

@@ -166,10 +166,17 @@ def test_a_px4_hold_is_refused_and_a_chosen_mode_shows_before_arming(sitl):
     disarmed, so a mode chosen before arming could not be confirmed."""
     custom = mavutil.mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
     sitl.heartbeat()
-    hold = sitl.command(mavutil.mavlink.MAV_CMD_DO_SET_MODE, custom, 4, 3)
+    sitl.conn.mav.command_long_send(sitl.conn.target_system, 1, mavutil.mavlink.MAV_CMD_DO_SET_MODE, 0,
+                                    custom, 4, 3, 0, 0, 0, 0)
+    texts, hold, end = [], None, time.monotonic() + 3.0
+    while hold is None and time.monotonic() < end:  # the vehicle's own text goes out before the ACK
+        m = sitl.conn.recv_match(type=["COMMAND_ACK", "STATUSTEXT"], blocking=True, timeout=0.1)
+        if m is not None and m.get_type() == "STATUSTEXT":
+            texts.append(m.text)
+        elif m is not None and m.command == mavutil.mavlink.MAV_CMD_DO_SET_MODE:
+            hold = m
     assert hold is not None and hold.result == mavutil.mavlink.MAV_RESULT_DENIED
-    said = sitl.conn.messages.get("STATUSTEXT")  # the vehicle's own text goes out before the ACK
-    assert said is not None and "Mode refused" in said.text and "sub 3" in said.text, said
+    assert any("Mode refused" in t and "sub 3" in t for t in texts), texts
     ok = sitl.command(mavutil.mavlink.MAV_CMD_DO_SET_MODE, custom, 3, 0)
     assert ok is not None and ok.result == ACCEPTED
     hb = sitl.recv("HEARTBEAT", condition=lambda m: m.custom_mode == 3)

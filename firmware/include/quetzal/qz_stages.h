@@ -72,6 +72,8 @@ typedef struct {
     QzSupervisorOutputs supervisor; /* state, events, refusal and failsafe of this tick */
     bool armed;                   /* the motors may run on the flight controller's command */
     bool gyro_calibrated;         /* as the supervisor saw it */
+    int8_t arm_blocker;           /* disarmed: the arming check an arm request would fail now, -1 none
+                                     (ready to arm); armed: -1 */
     uint32_t flags;               /* QZ_VEHICLE_GYRO_STUCK, QZ_VEHICLE_ARM_REFUSED */
 } QzDecision;
 

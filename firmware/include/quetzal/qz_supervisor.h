@@ -151,6 +151,10 @@ QzStatus qz_supervisor_init(QzSupervisor *sup, const QzSupervisorSettings *setti
 void qz_supervisor_step(QzSupervisor *sup, const QzSupervisorFacts *facts, const QzSupervisorRequests *req,
                         QzSupervisorOutputs *out);
 
+/* The first enforced arming check that fails on these facts (a QzArmCheck), or -1 when an arm
+ * request would be granted now: the pre-arm state ground stations show (SYS_STATUS). */
+int qz_supervisor_arm_blocker(const QzSupervisor *sup, const QzSupervisorFacts *facts);
+
 /* Short names for refusals and events ("ground link", "throttle not low", ...); "" out of range. */
 const char *qz_arm_check_name(int check);
 const char *qz_failsafe_name(int failsafe);
