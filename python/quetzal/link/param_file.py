@@ -14,11 +14,10 @@ not a silent skip: a calibration uploaded in part (a bias without its ADC chain)
 
 from __future__ import annotations
 
-import json
-import math
 from dataclasses import dataclass
 from pathlib import Path
 
+from quetzal.jsondoc import MAX_BYTES, JsonDocError, finite_number, read_document, show
 from quetzal.link.errors import ParamError
 
 __all__ = ["TableEntry", "firmware_table", "document_paths", "values_from_document", "read_param_file"]
@@ -65,31 +64,6 @@ def firmware_table() -> list[TableEntry]:
 
 
 SITL_KIND = "quetzal_sitl_params"
-MAX_BYTES = 4 * 1024 * 1024  # a parameter file is kilobytes; anything this big is something else
-_FLT_MAX = 3.4028234663852886e38
-
-
-def _number(value) -> bool:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        return False
-    # An int compares exactly (math.isfinite would overflow on 400 digits); the wire carries float32.
-    return abs(value) <= _FLT_MAX if isinstance(value, int) else math.isfinite(value)
-
-
-def _show(value) -> str:
-    """The value as the file spells it, short and on one line."""
-    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 64:
-        return f"a {len(str(abs(value)))}-digit integer"
-    try:
-        text = json.dumps(value)
-    except (TypeError, ValueError, RecursionError):
-        text = type(value).__name__
-    return text if len(text) <= 40 else text[:37] + "..."
-
-
-def _show_name(name: str) -> str:
-    """A name from the file, as it is when printable, else JSON-escaped (one line whatever it holds)."""
-    return name if name.isascii() and name.isprintable() and len(name) <= 40 else _show(name)
 
 
 def _why(value) -> str:
@@ -98,19 +72,6 @@ def _why(value) -> str:
     if isinstance(value, int):
         return "is out of float range"
     return "is not a finite number"
-
-
-class _Duplicate(ValueError):
-    pass
-
-
-def _no_duplicates(pairs):
-    out = {}
-    for key, value in pairs:
-        if key in out:
-            raise _Duplicate(key)
-        out[key] = value
-    return out
 
 
 def document_paths(firmware: dict) -> dict[str, float]:
@@ -140,10 +101,10 @@ def document_paths(firmware: dict) -> dict[str, float]:
         elif isinstance(value, (list, tuple)):
             for i, v in enumerate(value):
                 walk(f"{prefix}[{i}]", v)
-        elif _number(value):
+        elif finite_number(value):
             out[prefix] = float(value)
         else:
-            raise ParamError(f"{prefix} = {_show(value)} {_why(value)}")
+            raise ParamError(f"{prefix} = {show(value)} {_why(value)}")
 
     walk("", firmware)
     return out
@@ -193,9 +154,9 @@ def values_from_document(doc, what: str = "params", table: list[TableEntry] | No
                          "or a quetzal params document")
     for name, value in doc.items():
         if not 1 <= len(name) <= 16 or not name.isascii() or not name.isprintable():
-            raise ParamError(f"{what}: {_show(name)} is not a parameter name (1-16 ASCII characters)")
-        if not _number(value):
-            raise ParamError(f"{what}: {name} = {_show(value)} {_why(value)}")
+            raise ParamError(f"{what}: {show(name)} is not a parameter name (1-16 ASCII characters)")
+        if not finite_number(value):
+            raise ParamError(f"{what}: {name} = {show(value)} {_why(value)}")
     return {name: float(value) for name, value in doc.items()}
 
 
@@ -203,10 +164,10 @@ def _sitl_params(doc: dict, what: str):
     """The {NAME: value} of the SITL's own file (sitl/params_file.py writes it)."""
     version = doc.get("format_version", 1)
     if type(version) is not int or version != 1:
-        raise ParamError(f"{what}: format_version {_show(version)} of a SITL parameter file is not 1")
+        raise ParamError(f"{what}: format_version {show(version)} of a SITL parameter file is not 1")
     extra = sorted(set(doc) - {"params", "kind", "format_version"})
     if extra:
-        raise ParamError(f"{what}: unexpected key {_show(extra[0])} beside \"params\"")
+        raise ParamError(f"{what}: unexpected key {show(extra[0])} beside \"params\"")
     params = doc.get("params")
     if not isinstance(params, dict):
         raise ParamError(f"{what}: \"params\" must be an object of NAME: value")
@@ -234,22 +195,7 @@ def read_param_file(path: str | Path, table: list[TableEntry] | None = None) -> 
         When the file cannot be read or is not a parameter file.
     """
     try:
-        with open(path, "rb") as f:
-            raw = f.read(MAX_BYTES + 1)
-    except OSError as exc:
-        raise ParamError(f"cannot read {str(path)!r}: {exc.strerror or exc}") from None
-    if len(raw) > MAX_BYTES:
-        raise ParamError(f"{path}: larger than {MAX_BYTES // (1024 * 1024)} MiB, not a parameter file")
-    try:
-        doc = json.loads(raw.decode("utf-8"), object_pairs_hook=_no_duplicates)
-    except UnicodeDecodeError:
-        raise ParamError(f"{path}: not a text file") from None
-    except _Duplicate as exc:
-        raise ParamError(f"{path}: {_show_name(exc.args[0])} appears twice") from None
-    except json.JSONDecodeError as exc:
-        raise ParamError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno})") from None
-    except RecursionError:
-        raise ParamError(f"{path}: not a parameter file (JSON nested too deeply)") from None
-    except ValueError:  # Python's limit on integer literals (4300 digits)
-        raise ParamError(f"{path}: not a parameter file (a number with thousands of digits)") from None
+        doc = read_document(path, MAX_BYTES)
+    except JsonDocError as exc:
+        raise ParamError(f"{path}: {exc}") from None
     return values_from_document(doc, str(path), table)

@@ -28,6 +28,7 @@ import struct
 from pathlib import Path
 
 from quetzal.core import ffi, lib
+from quetzal.jsondoc import FLT_MAX, MAX_BYTES, JsonDocError, finite_number, read_document, show, show_name
 
 __all__ = ["ParamFile", "ParamFileError", "param_table", "ParamTableEntry", "QUICK_START", "KIND"]
 
@@ -40,8 +41,6 @@ KIND = "quetzal_sitl_params"
 FORMAT_VERSION = 1
 # 134 parameters take about 4 KiB; a file a thousand times that is not a parameter file, and
 # reading it whole would only cost memory.
-MAX_BYTES = 4 * 1024 * 1024
-_FLT_MAX = 3.4028234663852886e38
 # The old store's mkstemp names (".params-" and 8 of [a-z0-9_]); no other writer makes them.
 _LEGACY_TMP = re.compile(r"\.params-[a-z0-9_]{8}\.json")
 
@@ -113,7 +112,7 @@ class ParamFile:
             merged = {**self.overlay, **self._saved}
             for e in self.table[:n]:
                 value = merged.get(e.name, e.default)
-                values[e.index] = float(value) if _finite_number(value) else e.default
+                values[e.index] = float(value) if finite_number(value) else e.default
             return min(n, len(self.table))
         except Exception:  # noqa: BLE001 - the firmware's load reports a negative count as a failed store
             return -1
@@ -164,13 +163,13 @@ class ParamFile:
         for name, value in params.items():
             e = known.get(name)
             if e is None:
-                self.warnings.append(f"parameter {_show_name(name)} is not in this firmware's table; ignored")
+                self.warnings.append(f"parameter {show_name(name)} is not in this firmware's table; ignored")
                 continue
             why = _refusal(e, value)
             if why is None:
                 self._saved[name] = float(value)
             else:
-                self._entry_problem(f"{name} = {_show(value)}: {why}")
+                self._entry_problem(f"{name} = {_short(value)}: {why}")
 
     def _parse(self):
         """The file's JSON, or None (nothing saved, or a problem recorded)."""
@@ -188,30 +187,10 @@ class ParamFile:
             self._problem("unreadable (not a regular file)")
             return None
         try:
-            with open(self.path, "rb") as f:
-                raw = f.read(MAX_BYTES + 1)
-        except OSError as e:
-            self._problem(f"unreadable ({e.strerror or e})")
+            return read_document(self.path, MAX_BYTES)
+        except JsonDocError as e:
+            self._problem(f"unreadable ({e})")
             return None
-        if len(raw) > MAX_BYTES:
-            self._problem(f"unreadable (larger than {MAX_BYTES // (1024 * 1024)} MiB)")
-            return None
-        try:
-            text = raw.decode("utf-8")
-        except UnicodeDecodeError as e:
-            self._problem(f"unreadable (not UTF-8 text, byte {e.start})")
-            return None
-        try:
-            return json.loads(text, object_pairs_hook=_no_duplicates)
-        except _Duplicate as e:
-            self._problem(f"{_show_name(e.args[0])} appears twice")
-        except json.JSONDecodeError as e:
-            self._problem(f"unreadable (not valid JSON: {e.msg} at line {e.lineno} column {e.colno})")
-        except RecursionError:
-            self._problem("unreadable (JSON nested too deeply for a parameter file)")
-        except ValueError:  # Python's limit on integer literals (4300 digits)
-            self._problem("unreadable (a number with thousands of digits)")
-        return None
 
     def _params_of(self, doc):
         """The {NAME: value} map of either form, or None with a problem recorded."""
@@ -221,17 +200,17 @@ class ParamFile:
         if not ({"params", "kind", "format_version"} & doc.keys()):
             return doc  # the plain form: no parameter is called params, kind or format_version
         if "kind" in doc and doc["kind"] != KIND:
-            self._problem(f"kind {_show(doc['kind'])} is not {KIND!r}"
+            self._problem(f"kind {_short(doc['kind'])} is not {KIND!r}"
                           + (" (a quetzal params document: upload it with quetzal gcs ... param load)"
                              if doc["kind"] == "firmware_params" else ""))
             return None
         version = doc.get("format_version", FORMAT_VERSION)
         if type(version) is not int or version != FORMAT_VERSION:
-            self._problem(f"format_version {_show(version)} is not {FORMAT_VERSION} (a newer Quetzal's file?)")
+            self._problem(f"format_version {_short(version)} is not {FORMAT_VERSION} (a newer Quetzal's file?)")
             return None
         extra = sorted(set(doc) - {"params", "kind", "format_version"})
         if extra:
-            self._problem(f"unexpected key {_show_name(extra[0])} beside \"params\"")
+            self._problem(f"unexpected key {show_name(extra[0])} beside \"params\"")
             return None
         params = doc.get("params", {})
         if not isinstance(params, dict):
@@ -323,26 +302,6 @@ def _alive(pid: int) -> bool:
     return True
 
 
-class _Duplicate(ValueError):
-    pass
-
-
-def _no_duplicates(pairs):
-    # json keeps the last of two equal keys; a file that sets ARM_CHECKS twice is ambiguous.
-    out = {}
-    for key, value in pairs:
-        if key in out:
-            raise _Duplicate(key)
-        out[key] = value
-    return out
-
-
-def _finite_number(value) -> bool:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        return False
-    return isinstance(value, int) and abs(value) <= _FLT_MAX or isinstance(value, float) and math.isfinite(value)
-
-
 def _refusal(e: ParamTableEntry, value) -> str | None:
     """Why the file's value cannot be this parameter's, or None: the checks of qz_params_set."""
     if isinstance(value, bool):
@@ -363,7 +322,7 @@ def _refusal(e: ParamTableEntry, value) -> str | None:
 
 def _f32(value) -> float:
     """The value as the firmware's float holds it (the table's min/max are float32 too)."""
-    if abs(value) > _FLT_MAX:
+    if abs(value) > FLT_MAX:
         return math.copysign(math.inf, value)
     return struct.unpack("<f", struct.pack("<f", float(value)))[0]
 
@@ -377,24 +336,12 @@ def _kind_of(value) -> str:
             type(None): "null", int: "a number", float: "a number"}.get(type(value), type(value).__name__)
 
 
-def _show(value) -> str:
-    """The value as JSON, short and on one line (a 400-digit integer is not worth 400 characters)."""
-    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 64:
-        return f"a {len(str(abs(value)))}-digit integer"
-    try:
-        text = json.dumps(value, allow_nan=True)
-    except (ValueError, TypeError, RecursionError):
-        text = type(value).__name__
-    return text if len(text) <= 32 else text[:29] + "..."
-
-
-def _show_name(name: str) -> str:
-    """A name from the file, safe for one line (JSON-escaped when it holds control characters)."""
-    return name if name.isascii() and name.isprintable() and len(name) <= 40 else _show(name)
-
-
 def _plain(value: float, is_int: bool):
     value = float(value)
     if not math.isfinite(value):
         raise ValueError(f"{value} is not finite")
     return int(value) if is_int else value
+
+
+def _short(value) -> str:
+    return show(value, 32)
