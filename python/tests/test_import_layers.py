@@ -14,9 +14,12 @@ do, or every package that re-exports its submodules would be a cycle by construc
 from __future__ import annotations
 
 import ast
+import sys
 from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parents[1] / "quetzal"
+sys.path.insert(0, str(PACKAGE.parents[1] / "tools"))
+import call_graph  # noqa: E402
 
 
 def module_name(path: Path) -> str:
@@ -81,46 +84,8 @@ def import_graph() -> dict[str, dict[str, int]]:
 
 def components(graph: dict[str, dict[str, int]]) -> list[list[str]]:
     """The strongly connected components of more than one module, each sorted: the sets of modules
-    that reach each other through imports (Tarjan's algorithm, iterative so that a deep graph
-    cannot hit the recursion limit)."""
-    index: dict[str, int] = {}
-    low: dict[str, int] = {}
-    stack: list[str] = []
-    on_stack: set[str] = set()
-    found: list[list[str]] = []
-    for root in sorted(graph):
-        if root in index:
-            continue
-        work = [(root, iter(sorted(graph[root])))]
-        index[root] = low[root] = len(index)
-        stack.append(root)
-        on_stack.add(root)
-        while work:
-            node, children = work[-1]
-            child = next(children, None)
-            if child is not None:
-                if child not in index:
-                    index[child] = low[child] = len(index)
-                    stack.append(child)
-                    on_stack.add(child)
-                    work.append((child, iter(sorted(graph[child]))))
-                elif child in on_stack:
-                    low[node] = min(low[node], index[child])
-                continue
-            work.pop()
-            if work:
-                low[work[-1][0]] = min(low[work[-1][0]], low[node])
-            if low[node] == index[node]:
-                component = []
-                while True:
-                    member = stack.pop()
-                    on_stack.discard(member)
-                    component.append(member)
-                    if member == node:
-                        break
-                if len(component) > 1:
-                    found.append(sorted(component))
-    return found
+    that reach each other through imports (tools/call_graph.py's, which the firmware's check uses)."""
+    return call_graph.cycles(graph)
 
 
 def cycles(graph: dict[str, dict[str, int]]) -> list[list[str]]:
