@@ -253,9 +253,10 @@ static inline int bench_ack(const Bench *b, uint16_t command)
     return result;
 }
 
-/* True when a STATUSTEXT of the last tick contains `needle`. */
-static inline bool bench_said(const Bench *b, const char *needle)
+/* How many STATUSTEXTs of the last tick contain `needle`. */
+static inline int bench_count_said(const Bench *b, const char *needle)
 {
+    int n = 0;
     for (int k = 0; k < b->n_frames; k++) {
         if (b->frames[k].msgid == MAVLINK_MSG_ID_STATUSTEXT) {
             mavlink_statustext_t st;
@@ -263,13 +264,14 @@ static inline bool bench_said(const Bench *b, const char *needle)
             char text[51];
             memcpy(text, st.text, 50);
             text[50] = '\0';
-            if (strstr(text, needle) != NULL) {
-                return true;
-            }
+            n += strstr(text, needle) != NULL;
         }
     }
-    return false;
+    return n;
 }
+
+/* True when a STATUSTEXT of the last tick contains `needle`. */
+static inline bool bench_said(const Bench *b, const char *needle) { return bench_count_said(b, needle) > 0; }
 
 /* Ticks with a ground heartbeat each, so the link stays up. */
 static inline void bench_run_linked(Bench *b, int ticks)

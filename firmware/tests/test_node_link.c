@@ -215,22 +215,6 @@ static void unsigned_heartbeats_cannot_hold_off_the_failsafe(void)
     QZ_CHECK(ticks == 6 && b.out.failsafe); /* 0.6 s: the first tick past FS_LINK_TIMEOUT */
 }
 
-static int texts_saying(const Bench *bench, const char *needle)
-{
-    int n = 0;
-    for (int k = 0; k < bench->n_frames; k++) {
-        if (bench->frames[k].msgid == MAVLINK_MSG_ID_STATUSTEXT) {
-            mavlink_statustext_t st;
-            mavlink_msg_statustext_decode(&bench->frames[k], &st);
-            char text[51];
-            memcpy(text, st.text, 50);
-            text[50] = '\0';
-            n += strstr(text, needle) != NULL;
-        }
-    }
-    return n;
-}
-
 /* The attack: with signing on, each unsigned PARAM_SET for an unknown name was answered with a
  * STATUSTEXT quoting it, unlimited, and during such a flood the ground never heard "Failsafe: no
  * ground link". Answers are now rate-limited and the vehicle's own texts go first. */
@@ -248,8 +232,8 @@ static void a_flood_of_unknown_parameter_sets_cannot_hide_the_failsafe(void)
             gcs_param_set(&b, "NO_SUCH_PARAM_X", (float)j);
         }
         bench_tick(&b);
-        answers += texts_saying(&b, "no parameter");
-        failsafe_said += texts_saying(&b, "Failsafe");
+        answers += bench_count_said(&b, "no parameter");
+        failsafe_said += bench_count_said(&b, "Failsafe");
     }
     QZ_CHECK(!b.out.vehicle.armed);
     QZ_CHECK(failsafe_said == 1);
