@@ -7,6 +7,7 @@
 #include "qz_test.h"
 #include "qzsim/qs_hil.h"
 #include "qzsim/qs_run.h"
+#include "qs_test_scenario.h"
 
 enum { ROWS = 2048 };
 
@@ -22,17 +23,7 @@ static const QsCommand SCRIPT[] = {
 
 static QsScenario scenario(void)
 {
-    QsScenario sc;
-    memset(&sc, 0, sizeof sc);
-    QsVehicleParams v;
-    QsMountParams m;
-    qs_vehicle_default_params(&v);
-    qs_mount_default_params(&m, QS_MOUNT_GIMBAL);
-    char err[160];
-    QZ_CHECK(qs_plant_init(&sc.plant, &v, &m, 1e-3, err, sizeof err) == 0);
-    qs_imu_default_params(&sc.imu);
-    sc.seed = 7u;
-    sc.firmware = qz_vehicle_default_settings();
+    QsScenario sc = qs_test_gimbal_scenario();
     sc.firmware.supervisor.arm_checks = 0u; /* arm at once: the run is short */
     sc.firmware_rate_hz = 500.0;
     sc.duration_s = 1.5;

@@ -4,6 +4,7 @@
 
 #include "qz_test.h"
 #include "qzsim/qs_run.h"
+#include "qs_test_scenario.h"
 
 enum { ROWS = 512 };
 
@@ -39,17 +40,7 @@ static const QsCommand kCommands[4] = {{0.5, QS_CMD_ARM, 0, {1.0, 0.0, 0.0}, 0.0
 
 static QsScenario scenario(void)
 {
-    QsScenario sc;
-    memset(&sc, 0, sizeof sc);
-    QsVehicleParams v;
-    QsMountParams m;
-    qs_vehicle_default_params(&v);
-    qs_mount_default_params(&m, QS_MOUNT_GIMBAL);
-    char err[160];
-    QZ_CHECK(qs_plant_init(&sc.plant, &v, &m, 1e-3, err, sizeof err) == 0);
-    qs_imu_default_params(&sc.imu);
-    sc.seed = 7u;
-    sc.firmware = qz_vehicle_default_settings();
+    QsScenario sc = qs_test_gimbal_scenario();
     sc.firmware.supervisor.arm_checks &= ~((1u << QZ_CHECK_GYRO_CALIBRATED) | (1u << QZ_CHECK_ESTIMATOR));
     sc.firmware_rate_hz = 1000.0;
     sc.duration_s = 3.0;
