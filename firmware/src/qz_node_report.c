@@ -41,9 +41,12 @@ void qz_node_after_step(QzNode *n, uint64_t time_us, QzVehicleOutputs *vo)
         }
     }
     /* Disarmed, the pre-arm state is said when it changes: which check an arm would fail now, or
-     * that it would be granted (ground stations show SYS_STATUS's PREARM_CHECK bit; this says why). */
+     * that it would be granted (ground stations show SYS_STATUS's PREARM_CHECK bit; this says why).
+     * At most once a second, so a check that flickers (a throttle at the arming limit, a tilt at
+     * its threshold) cannot fill the text queue; the state it settles on is said then. */
     const int8_t blocker = vo->decision.arm_blocker;
-    if (!vo->armed && blocker != n->arm_blocker_said) {
+    if (!vo->armed && blocker != n->arm_blocker_said &&
+        (n->arm_blocker_said == -2 || time_us - n->arm_blocker_said_us >= 1000000u)) {
         QzText t;
         qz_text_init(&t);
         qz_text_str(&t, blocker < 0 ? "Prearm: ready to arm" : "Prearm: ");
@@ -52,6 +55,7 @@ void qz_node_after_step(QzNode *n, uint64_t time_us, QzVehicleOutputs *vo)
         }
         qz_link_text(qz_node_link(n), blocker < 0 ? MAV_SEVERITY_INFO : MAV_SEVERITY_NOTICE, t.s);
         n->arm_blocker_said = blocker;
+        n->arm_blocker_said_us = time_us;
     }
     if (n->arm_ack_pending) {
         n->arm_ack_pending = false;

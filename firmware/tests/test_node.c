@@ -288,6 +288,19 @@ static void the_prearm_bit_and_text_say_whether_an_arm_would_be_granted(void)
     gcs_command(&b, MAV_CMD_COMPONENT_ARM_DISARM, 1, 0, 0, 0, 0, 0, 0);
     bench_tick(&b);
     QZ_CHECK(b.out.vehicle.armed); /* healthy meant it: the arm is granted */
+    /* Disarmed again, a throttle flickering across the arming limit every tick is said at most
+     * once a second (3 s at 10 Hz: at most 3 texts, not 30). */
+    gcs_heartbeat(&b);
+    gcs_command(&b, MAV_CMD_COMPONENT_ARM_DISARM, 0, 0, 0, 0, 0, 0, 0);
+    bench_tick(&b);
+    int flicker = 0;
+    for (int k = 0; k < 30; k++) {
+        gcs_heartbeat(&b);
+        gcs_manual(&b, k % 2 ? 500 : 0);
+        bench_tick(&b);
+        flicker += bench_count_said(&b, "Prearm");
+    }
+    QZ_CHECK(flicker >= 2 && flicker <= 4);
 }
 
 int main(void)

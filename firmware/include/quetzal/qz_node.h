@@ -119,6 +119,7 @@ typedef struct {
     uint8_t arm_ack_system, arm_ack_component;
     uint32_t last_flags;          /* QzVehicleFlags of the previous tick (arming checks) */
     int8_t arm_blocker_said;      /* the pre-arm check last named in a STATUSTEXT (-1 ready; -2 none yet) */
+    uint64_t arm_blocker_said_us; /* ... and when */
     /* The link's kilobytes last: ahead of the node's own fields they would put those beyond the
      * Cortex-M4's 12-bit load offsets from the node, an extra instruction at each access. */
     QzLink link;
