@@ -205,7 +205,7 @@ def failsafe(rate_hz: float, stream: bool) -> Failsafe:
             if t - last > 30.0:
                 raise RuntimeError("bench link: no failsafe 30 s after the ground went quiet")
         name = "FS_CMD_TIMEOUT" if stream else "FS_LINK_TIMEOUT"
-        timeout = e.params.table[[x.name for x in e.params.table].index(name)].default
+        timeout = next(x.default for x in e.params.table if x.name == name)
         # the stop is applied in the tick at e.time_s - dt (advance runs ticks up to t)
         return Failsafe("pilot commands lost" if stream else "no ground link", rate_hz, timeout,
                         e.time_s - dt - last)
